@@ -1,0 +1,348 @@
+"""Steady-state PAC2002 / MF 5.2 evaluation: orchestration only (spec §3).
+
+``evaluate`` is the library call (named outputs), ``mfeval`` the MFeval-shaped one (N x 30
+array), ``forces`` the fast call used by the transient models and the node.  Rows are
+evaluated with plain floats for small N (backend ``PY``) and with numpy in cache-sized chunks
+for large N (backend ``NP``); both run the same formula code.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any, NamedTuple
+
+import numpy as np
+import numpy.typing as npt
+
+from pac2002_ros.errors import ModelInputError
+from pac2002_ros.model import extras, fx, fy, mx_my, mz, turn_slip
+from pac2002_ros.model.backend import NP, PY
+from pac2002_ros.model.common import EPS_M, preprocess, rolling_radius
+from pac2002_ros.model.modes import Mode
+
+Array = npt.NDArray[np.float64]
+
+COLUMNS = ('Fx', 'Fy', 'Fz', 'Mx', 'My', 'Mz', 'kappa', 'alpha', 'gamma', 'phit', 'Vx', 'P',
+           'Re', 'rho', '2a', 't', 'mux', 'muy', 'omega', 'Rl', '2b', 'Mzr', 'Cx', 'Cy', 'Cz',
+           'Kya', 'sigmax', 'sigmay', 'instKya', 'Kxk')
+"""Output columns, MFeval order and names (spec §3.16): the public CSV contract."""
+
+SMALL_N = 24        # up to this many rows: plain-float backend (per-call latency)
+CHUNK = 4096        # numpy chunk length (keeps temporaries in cache)
+_RE_TOL = 1e-9      # E23 stopping rule
+_RE_MAXIT = 100
+
+
+class Outputs(NamedTuple):
+    """The 30 steady-state outputs (spec §3.16), each an (N,) array; ISO-W, SI units."""
+
+    Fx: Array
+    Fy: Array
+    Fz: Array
+    Mx: Array
+    My: Array
+    Mz: Array
+    kappa: Array
+    alpha: Array
+    gamma: Array
+    phit: Array
+    Vx: Array
+    P: Array
+    Re: Array
+    rho: Array
+    a2: Array
+    t: Array
+    mux: Array
+    muy: Array
+    omega: Array
+    Rl: Array
+    b2: Array
+    Mzr: Array
+    Cx: Array
+    Cy: Array
+    Cz: Array
+    Kya: Array
+    sigmax: Array
+    sigmay: Array
+    instKya: Array
+    Kxk: Array
+
+    def as_array(self) -> Array:
+        """The (N, 30) matrix in MFeval column order."""
+        return np.column_stack(self)
+
+
+class Forces(NamedTuple):
+    """What the transient models need from one steady-state evaluation; (N,) arrays."""
+
+    Fx: Array
+    Fy: Array
+    Mz: Array
+    Mx: Array
+    My: Array
+    Kxk: Array       # pure-slip slip stiffness [N] (E35)
+    Kya: Array       # pure-slip cornering stiffness [N/rad] (E44)
+    mux: Array
+    muy: Array       # zeroed at Fz = 0 (E55)
+    a: Array         # half contact length [m] (E114)
+    sigmax: Array    # relaxation lengths [m] (E120, E121)
+    sigmay: Array
+    Re: Array
+    Rl: Array
+    Mzr: Array
+    t: Array
+    Mzphi: Array     # spin moment Drphi [N m] (E71)
+    Mzphi_inf: Array  # (E67)
+
+
+_FORCE_IDX = (0, 1, 5, 3, 4, 29, 25, 16, 17, 30, 26, 27, 12, 19, 21, 15, 31, 32)
+
+
+def _omega_estimate(xp, P, pre, vector: bool):
+    """Wheel speed and rolling radius when omega is not given (E23), MFeval's loop.
+
+    The loop stops when ANY row has converged (MATLAB ``while`` on a vector); with
+    Q_V1 = 0 (every known 5.2 file) Re does not depend on omega and this is exact.
+    """
+    R0 = P.UNLOADED_RADIUS
+    Re = 0.965 * R0 + 0.0 * pre.Vcx
+    Re_old = R0
+    R_om = R0
+    omega = 0.0 * pre.Vcx
+    for _ in range(_RE_MAXIT):
+        diff = xp.abs(Re_old - Re) > _RE_TOL
+        if not (bool(np.all(diff)) if vector else diff):
+            break
+        Re_old = Re
+        omega = xp.div(pre.ukappa * pre.Vcx + pre.Vcx, Re)              # E23 [B 2.5]
+        Re, R_om = rolling_radius(xp, P, pre.uFz, omega, pre.dpi)
+    return Re, R_om, omega
+
+
+def _solve(xp, P, M: Mode, Fz, kappa, alpha, gamma, phit, Vx, p, omega, phi=None,
+           vector=False) -> tuple:
+    """All steady-state quantities for rows of one backend; see COLUMNS (+ Mzphi, Mzphi_inf)."""
+    pre = preprocess(xp, P, M, Fz, kappa, alpha, gamma, phit, Vx, p)
+    if omega is not None:                                               # E22
+        omega_out = omega + EPS_M
+        Re, R_om = rolling_radius(xp, P, pre.uFz, omega_out, pre.dpi)
+        omega_ts = omega
+    else:
+        Re, R_om, omega_out = _omega_estimate(xp, P, pre, vector)
+        omega_ts = omega_out
+    spin = turn_slip.spin(xp, P, M, pre, omega_ts, phi) if M.turn_slip else turn_slip.NO_SPIN
+    if M.camber_scale:                                                  # §4 #1 (pac2002)
+        g_x, gs_x = pre.gamma * P.LGAX, pre.gamma_s * P.LGAX
+        gs_y = pre.gamma_s * P.LGAY
+        g_z, gs_z = pre.gamma * P.LGAZ, pre.gamma_s * P.LGAZ
+    else:
+        g_x, gs_x, gs_y, g_z, gs_z = pre.gamma, pre.gamma_s, pre.gamma_s, pre.gamma, pre.gamma_s
+    fx0 = fx.pure_fx(xp, P, M, pre, spin.zeta1, g_x)
+    fy0 = fy.pure_fy(xp, P, M, pre, spin, gs_y)
+    if M.combined:
+        Fx = fx.combined_fx(xp, P, M, pre, fx0.Fx0, gs_x)
+        cfy = fy.combined_fy(xp, P, M, pre, fy0.Fy0, fy0.muy, spin.zeta2, gs_y)
+        Fy, SVyk, Gyk = cfy.Fy, cfy.SVyk, cfy.Gyk
+    else:                                                               # file USE_MODE 3
+        Fx, Fy, SVyk, Gyk = fx0.Fx0, fy0.Fy0, 0.0, 1.0
+    mzc = mz.coefficients(xp, P, M, pre, fy0, spin, Gyk, g_z, gs_z)
+    mzr = mz.aligning_moment(xp, P, M, pre, mzc, fx0.Kxk, Fx, Fy, SVyk, g_z)
+    Mz = mzr.Mz
+    Mx = mx_my.overturning_moment(xp, P, pre, Fy)
+    My = mx_my.rolling_resistance(xp, P, pre, Fx)
+    if not M.fx_on:                                                     # file USE_MODE 0, 2
+        Fx = My = 0.0 * Fx
+    if not M.fy_on:                                                     # file USE_MODE 0, 1
+        Fy = Mx = Mz = 0.0 * Fy
+    a = extras.contact_half_length(xp, P, pre.uFz, pre.dpi)
+    rho, Rl, Cz = extras.deflection(xp, P, pre.Fz_low, R_om, omega_out, Fx, Fy, pre.dpi)
+    Cx, Cy = extras.carcass_stiffness(P, pre.dfz, pre.dpi)
+    sigmax, sigmay = extras.relaxation_lengths(xp, P, pre.Fz, pre.dfz, pre.Fz0p, pre.gamma)
+    return (Fx, Fy, pre.uFz, Mx, My, Mz, pre.kappa_out, pre.alpha_out, gamma, pre.phit, Vx,
+            pre.p, Re, rho, 2.0 * a, mzr.t, fx0.mux, fy0.muy, omega_out, Rl, P.WIDTH,
+            mzr.Mzr, Cx, Cy, Cz, fy0.Kya, sigmax, sigmay, 0.0, fx0.Kxk, a, mzc.Mzphi,
+            mzc.Mzphi_inf)
+
+
+_NCOL = 33  # 30 outputs + a, Mzphi, Mzphi_inf
+
+
+def _rows(params, M: Mode, cols: Sequence[Array], omega_given: bool, phi) -> Array:
+    """Evaluate all rows; returns a (33, N) float array."""
+    n = cols[0].shape[0]
+    per_row = not hasattr(params, 'FNOMIN')
+    if per_row and len(params) != n:
+        raise ModelInputError(f'{len(params)} parameter sets for {n} rows')
+    out = np.empty((_NCOL, n))
+    if n <= SMALL_N or per_row:
+        lists = [c.tolist() for c in cols]
+        phis = phi.tolist() if phi is not None else None
+        for i in range(n):
+            Fz, k, a, g, pt, vx, p, om = (c[i] for c in lists)
+            out[:, i] = _solve(PY, params[i] if per_row else params, M, Fz, k, a, g, pt, vx, p,
+                               om if omega_given else None,
+                               phis[i] if phis is not None else None)
+        return out
+    with np.errstate(all='ignore'):
+        for s in range(0, n, CHUNK):
+            sl = slice(s, min(s + CHUNK, n))
+            Fz, k, a, g, pt, vx, p, om = (c[sl] for c in cols)
+            res = _solve(NP, params, M, Fz, k, a, g, pt, vx, p, om if omega_given else None,
+                         phi[sl] if phi is not None else None, vector=True)
+            for j, r in enumerate(res):
+                out[j, sl] = r
+    return out
+
+
+def _inputs(Fz, kappa, alpha, gamma, phit, Vx, P, omega, params) -> tuple[list[Array], bool]:
+    """Broadcast inputs to (N,) float arrays; apply the column-sum rules of spec §3.1."""
+    P0 = params[0] if not hasattr(params, 'FNOMIN') else params
+    Vx = P0.LONGVL if Vx is None else Vx
+    try:
+        arrs = np.broadcast_arrays(*(np.atleast_1d(np.asarray(x, dtype=float))
+                                     for x in (Fz, kappa, alpha, gamma, phit, Vx,
+                                               0.0 if P is None else P,
+                                               0.0 if omega is None else omega)))
+    except (ValueError, TypeError) as err:
+        raise ModelInputError(f'inputs cannot be broadcast to one row count: {err}') from None
+    arrs = [np.ascontiguousarray(a.ravel()) for a in arrs]
+    for name, a in zip(('Fz', 'kappa', 'alpha', 'gamma', 'phit', 'Vx', 'P', 'omega'), arrs,
+                       strict=True):
+        if not np.all(np.isfinite(a)):
+            raise ModelInputError(f'input {name} contains NaN or Inf')
+    if P is None or arrs[6].sum() == 0.0:                               # §3.1 column-sum rule
+        arrs[6] = np.full_like(arrs[0], P0.INFLPRES)
+    omega_given = omega is not None and arrs[7].sum() != 0.0
+    return arrs, omega_given
+
+
+def _resolve_mode(mode, preset: str, use_mode) -> Mode:
+    M = Mode.from_code(mode, preset) if not isinstance(mode, Mode) else mode
+    return M.with_use_mode(use_mode) if use_mode is not None else M
+
+
+def _sanitize(out: Array) -> Array:
+    """Documented last-resort clamp: a non-finite value becomes 0 (never seen in tests) [R]."""
+    if not np.all(np.isfinite(out)):
+        out = np.where(np.isfinite(out), out, 0.0)
+    return out
+
+
+def evaluate(params, Fz, kappa, alpha, gamma=0.0, phit=0.0, Vx=None, P=None, omega=None,
+             mode: int | Mode = 111, preset: str = 'mfeval', use_mode: int | None = None,
+             *, _finite: bool = True) -> Outputs:
+    """Steady-state forces, moments and extras for N input rows (spec §3).
+
+    Parameters
+    ----------
+    params : TireParams
+        Tyre parameters (SI), e.g. from ``read_tir``.
+    Fz : array_like
+        Vertical load [N] (negative values are treated as 0).
+    kappa : array_like
+        Longitudinal slip [-] (ISO: < 0 braking).
+    alpha : array_like
+        Slip angle [rad] (ISO-W: alpha > 0 gives Fy < 0).
+    gamma : array_like
+        Inclination angle [rad].
+    phit : array_like
+        Turn slip [1/m] (used with turn-slip modes).
+    Vx : array_like, optional
+        Longitudinal speed of the wheel centre [m/s]; default LONGVL.
+    P : array_like, optional
+        Inflation pressure [Pa]; default INFLPRES (also if it sums to 0, spec §3.1).
+    omega : array_like, optional
+        Wheel spin rate [rad/s]; estimated from kappa and Vx if absent or summing to 0.
+    mode : int or Mode
+        MFeval useMode HTU (111, 121, 211, 112, ...; spec §3.1) or a Mode.
+    preset : str
+        ``'mfeval'`` (reference semantics) or ``'pac2002'`` (Adams/seed switches, spec §4).
+    use_mode : int, optional
+        File USE_MODE channel selection (0..4, spec §2.5), e.g. ``params.USE_MODE``.
+
+    Returns
+    -------
+    Outputs
+        The 30 outputs of spec §3.16 as (N,) arrays (``a2`` = 2a, ``b2`` = 2b).
+    """
+    M = _resolve_mode(mode, preset, use_mode)
+    cols, omega_given = _inputs(Fz, kappa, alpha, gamma, phit, Vx, P, omega, params)
+    out = _rows(params, M, cols, omega_given, None)[:30]
+    if M.limits and np.any(out[17] < 0.0):                              # §3.15.6 muy rule
+        out[17] = np.abs(out[17])
+    out[28] = _inst_kya(out[1], cols, params, M, out[25])
+    if _finite:
+        out = _sanitize(out)
+    return Outputs(*out)
+
+
+def _inst_kya(Fy: Array, cols, params, M: Mode, Kya: Array) -> Array:
+    """Instantaneous cornering stiffness dFy/dalpha between consecutive rows (E122).
+
+    Uses the processed alpha; where consecutive alphas are equal (MFeval: ±Inf/NaN) the
+    analytic Kya is returned instead, so the column is always finite [R].
+    """
+    n = Fy.shape[0]
+    if n == 1:
+        return np.zeros(1)
+    a = _processed_alpha(cols, params, M)
+    dF, da = np.diff(Fy), np.diff(a)
+    with np.errstate(all='ignore'):
+        k = np.where(da != 0.0, dF / np.where(da != 0.0, da, 1.0), Kya[:-1])
+    return np.append(k, k[-1])
+
+
+def _processed_alpha(cols, params, M: Mode) -> Array:
+    """Processed alpha of spec §3.2 (P9-P10) for E122."""
+    Fz, k, a, g, pt, vx, p, _ = cols
+    per_row = not hasattr(params, 'FNOMIN')
+    if per_row:
+        return a
+    with np.errstate(all='ignore'):
+        return preprocess(NP, params, M, Fz, k, a, g, pt, vx, p).alpha + 0.0 * a
+
+
+def mfeval(tir_or_params, inputs, mode: int = 111, preset: str = 'mfeval') -> Array:
+    """MFeval-shaped call: ``inputs`` (N, 6..8) = [Fz kappa alpha gamma phit Vx (P) (omega)].
+
+    Returns the (N, 30) output matrix in MFeval's column order (spec §3.16, ``COLUMNS``).
+    ``tir_or_params`` is a path to a .tir file or a TireParams.
+    """
+    from pac2002_ros.model.params import read_tir
+
+    params = read_tir(tir_or_params) if isinstance(tir_or_params, (str, bytes)) or hasattr(
+        tir_or_params, '__fspath__') else tir_or_params
+    x = np.asarray(inputs, dtype=float)
+    if x.ndim != 2 or not 6 <= x.shape[1] <= 8:
+        raise ModelInputError(f'inputs must be an (N, 6..8) array, got shape {x.shape}')
+    P = x[:, 6] if x.shape[1] >= 7 else None
+    omega = x[:, 7] if x.shape[1] >= 8 else None
+    return evaluate(params, x[:, 0], x[:, 1], x[:, 2], x[:, 3], x[:, 4], x[:, 5], P, omega,
+                    mode, preset).as_array()
+
+
+def forces(params, Fz, kappa, alpha, gamma=0.0, phit=0.0, Vx=None, omega=None, phi=None,
+           mode: Mode | None = None) -> Forces:
+    """Fast steady-state evaluation for the transient models (one call per step).
+
+    Same formulas as :func:`evaluate`; ``omega`` [rad/s] is used whenever given (no
+    column-sum rule), ``phi`` [1/m] overrides the spin of E25-E29 (transient spin, E144).
+    ``params`` may be one TireParams or a sequence with one per row.  Default mode:
+    ``Mode.transient()``.
+    """
+    M = Mode.transient() if mode is None else mode
+    cols, _ = _inputs(Fz, kappa, alpha, gamma, phit, Vx, None, omega, params)
+    ph = None if phi is None else np.broadcast_to(np.asarray(phi, float),
+                                                  cols[0].shape).ravel()
+    out = _sanitize(_rows(params, M, cols, omega is not None, ph))
+    return Forces(*(out[i] for i in _FORCE_IDX))
+
+
+def forces_row(P, M: Mode, Fz: float, kappa: float, alpha: float, gamma: float, phit: float,
+               Vx: float, omega: float, phi: float | None = None) -> tuple[Any, ...]:
+    """One row on the plain-float backend: the Forces fields as a tuple of floats.
+
+    For per-wheel loops in the transient models (no array overhead).  Inputs must be finite.
+    """
+    r = _solve(PY, P, M, Fz, kappa, alpha, gamma, phit, Vx, P.INFLPRES, omega, phi)
+    return tuple(r[i] for i in _FORCE_IDX)
