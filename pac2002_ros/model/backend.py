@@ -43,11 +43,6 @@ def _py_acos(x: float) -> float:
     return math.acos(x) if -1.0 <= x <= 1.0 else _NAN
 
 
-def _py_atan(x: float) -> float:
-    """Arc tangent that accepts ±Inf (math.atan already does) and NaN."""
-    return math.atan(x)
-
-
 def _py_exp(x: float) -> float:
     """Exponential, +Inf on overflow (as numpy)."""
     try:
@@ -57,7 +52,7 @@ def _py_exp(x: float) -> float:
 
 
 def _py_sgn(x: float) -> float:
-    """sgn with sgn(0) = 0 (spec §0.2)."""
+    """Sgn with sgn(0) = 0 (spec §0.2)."""
     return 1.0 if x > 0.0 else (-1.0 if x < 0.0 else 0.0)
 
 
@@ -108,22 +103,20 @@ def _np_sgnp(x):
 
 
 def _np_clip(x, lo, hi):
-    """clamp of spec §0.2: NaN passes through."""
+    """Clamp of spec §0.2: NaN passes through."""
     return np.where(x < lo, lo, np.where(x > hi, hi, x))
 
 
 PY = SimpleNamespace(
     name='python',
-    sin=math.sin, cos=math.cos, tan=math.tan, atan=_py_atan, exp=_py_exp, log10=_py_log10,
+    sin=math.sin, cos=math.cos, tan=math.tan, atan=math.atan, exp=_py_exp, log10=_py_log10,
     sqrt=_py_sqrt, acos=_py_acos, abs=abs, sgn=_py_sgn, sgnp=_py_sgnp, div=_py_div,
-    where=_py_where, fmax=_py_fmax, fmin=_py_fmin, clip=_py_clip, cosh=math.cosh,
-    acosh=lambda x: math.acosh(x) if x >= 1.0 else _NAN, pi=math.pi,
+    where=_py_where, fmax=_py_fmax, fmin=_py_fmin, clip=_py_clip, pi=math.pi,
 )
 
 NP = SimpleNamespace(
     name='numpy',
     sin=np.sin, cos=np.cos, tan=np.tan, atan=np.arctan, exp=np.exp, log10=np.log10,
     sqrt=np.sqrt, acos=np.arccos, abs=np.abs, sgn=np.sign, sgnp=_np_sgnp, div=np.divide,
-    where=np.where, fmax=np.fmax, fmin=np.fmin, clip=_np_clip, cosh=np.cosh,
-    acosh=np.arccosh, pi=math.pi,
+    where=np.where, fmax=np.fmax, fmin=np.fmin, clip=_np_clip, pi=math.pi,
 )

@@ -1,5 +1,8 @@
-"""Extra outputs: rolling radii, contact patch, deflection and loaded radius, carcass
-stiffnesses and relaxation lengths (spec §3.15, E111-E121)."""
+"""Extra outputs of spec §3.15 (E111-E121).
+
+Rolling radii, contact patch, deflection and loaded radius, carcass stiffnesses and
+relaxation lengths.
+"""
 
 from __future__ import annotations
 
@@ -86,6 +89,7 @@ def relaxation_lengths(xp, P, Fz, dfz, Fz0p, gamma):
     """Relaxation lengths sigma_kappa, sigma_alpha [m] (E120-E121) [M]; plain gamma."""
     R0 = P.UNLOADED_RADIUS
     sk = ((P.PTX1 + P.PTX2 * dfz) * xp.exp(-P.PTX3 * dfz) * P.LSGKP * R0 * Fz / P.FNOMIN)  # E120
-    sa = (P.PTY1 * xp.sin(2.0 * xp.atan(xp.div(Fz, P.PTY2 * Fz0p)))
+    ratio = xp.where(Fz == 0.0, 0.0, xp.div(Fz, P.PTY2 * Fz0p))  # PTY2 = 0: +Inf (spec note)
+    sa = (P.PTY1 * xp.sin(2.0 * xp.atan(ratio))
           * (1.0 - P.PKY3 * xp.abs(gamma)) * R0 * P.LFZO * P.LSGAL)     # E121
     return sk, sa

@@ -1,5 +1,7 @@
-"""Aligning moment: trail and residual-torque coefficients (spec §3.8, E56-E77) and the
-combined MF 5.2 aligning moment (§3.12, E97-E102)."""
+"""Aligning moment of MF 5.2 (spec §3.8 E56-E77, §3.12 E97-E102).
+
+Trail and residual-torque coefficients, then the combined aligning moment.
+"""
 
 from __future__ import annotations
 
@@ -40,7 +42,7 @@ def coefficients(xp, P, M, pre, fy0, spin, Gyk, gamma_z, gamma_sz) -> MzCoeffs:
     R0 = P.UNLOADED_RADIUS
     dfz, dpi, Fz0p = pre.dfz, pre.dpi, pre.Fz0p
     if M.limits:                                                        # E56 [E]
-        Fz_M = xp.where(pre.Fz_low <= 0.0, 0.0, pre.Fz_low)
+        Fz_M = xp.where(pre.Fz <= 0.0, 0.0, pre.Fz_low)
     else:
         Fz_M = pre.Fz
     lmuy = _lmuy_star(P)
@@ -86,7 +88,7 @@ class MzResult(NamedTuple):
 
 
 def aligning_moment(xp, P, M, pre, c: MzCoeffs, Kxk, Fx, Fy, SVyk, gamma_z) -> MzResult:
-    """Combined aligning moment Mz = -t·(Fy - SVyk) + Mzr + s·Fx (E97-E102).
+    """Compute the combined aligning moment Mz = -t·(Fy - SVyk) + Mzr + s·Fx (E97-E102).
 
     Uncombined mode (file USE_MODE 3, spec §2.5): alpha_eq := alpha, no s·Fx, Fy = Fy0.
     """

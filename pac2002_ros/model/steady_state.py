@@ -8,7 +8,7 @@ for large N (backend ``NP``); both run the same formula code.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import functools
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -68,7 +68,7 @@ class Outputs(NamedTuple):
     Kxk: Array
 
     def as_array(self) -> Array:
-        """The (N, 30) matrix in MFeval column order."""
+        """Return the (N, 30) matrix in MFeval column order."""
         return np.column_stack(self)
 
 
@@ -104,6 +104,10 @@ def _omega_estimate(xp, P, pre, vector: bool):
     The loop stops when ANY row has converged (MATLAB ``while`` on a vector); with
     Q_V1 = 0 (every known 5.2 file) Re does not depend on omega and this is exact.
     """
+    if P.Q_V1 == 0.0:
+        # Re independent of omega: the loop ends after its second pass with exactly this
+        Re, R_om = rolling_radius(xp, P, pre.uFz, 0.0, pre.dpi)
+        return Re, R_om, xp.div(pre.ukappa * pre.Vcx + pre.Vcx, Re)    # E23 [B 2.5]
     R0 = P.UNLOADED_RADIUS
     Re = 0.965 * R0 + 0.0 * pre.Vcx
     Re_old = R0
@@ -161,28 +165,28 @@ def _solve(xp, P, M: Mode, Fz, kappa, alpha, gamma, phit, Vx, p, omega, phi=None
     return (Fx, Fy, pre.uFz, Mx, My, Mz, pre.kappa_out, pre.alpha_out, gamma, pre.phit, Vx,
             pre.p, Re, rho, 2.0 * a, mzr.t, fx0.mux, fy0.muy, omega_out, Rl, P.WIDTH,
             mzr.Mzr, Cx, Cy, Cz, fy0.Kya, sigmax, sigmay, 0.0, fx0.Kxk, a, mzc.Mzphi,
-            mzc.Mzphi_inf)
+            mzc.Mzphi_inf, pre.alpha)
 
 
-_NCOL = 33  # 30 outputs + a, Mzphi, Mzphi_inf
+_NCOL = 34  # 30 outputs + a, Mzphi, Mzphi_inf, processed alpha
 
 
-def _rows(params, M: Mode, cols: Sequence[Array], omega_given: bool, phi) -> Array:
-    """Evaluate all rows; returns a (33, N) float array."""
-    n = cols[0].shape[0]
+def _rows(params, M: Mode, cols: Array, omega_given: bool, phi) -> Array:
+    """Evaluate all rows of the (8, N) input array; returns a (34, N) float array."""
+    n = cols.shape[1]
     per_row = not hasattr(params, 'FNOMIN')
     if per_row and len(params) != n:
         raise ModelInputError(f'{len(params)} parameter sets for {n} rows')
-    out = np.empty((_NCOL, n))
     if n <= SMALL_N or per_row:
-        lists = [c.tolist() for c in cols]
+        lists = cols.tolist()
         phis = phi.tolist() if phi is not None else None
-        for i in range(n):
-            Fz, k, a, g, pt, vx, p, om = (c[i] for c in lists)
-            out[:, i] = _solve(PY, params[i] if per_row else params, M, Fz, k, a, g, pt, vx, p,
+        rows = []
+        for i, (Fz, k, a, g, pt, vx, p, om) in enumerate(zip(*lists, strict=True)):
+            rows.append(_solve(PY, params[i] if per_row else params, M, Fz, k, a, g, pt, vx, p,
                                om if omega_given else None,
-                               phis[i] if phis is not None else None)
-        return out
+                               phis[i] if phis is not None else None))
+        return np.array(rows, dtype=float).T.copy()
+    out = np.empty((_NCOL, n))
     with np.errstate(all='ignore'):
         for s in range(0, n, CHUNK):
             sl = slice(s, min(s + CHUNK, n))
@@ -194,28 +198,32 @@ def _rows(params, M: Mode, cols: Sequence[Array], omega_given: bool, phi) -> Arr
     return out
 
 
-def _inputs(Fz, kappa, alpha, gamma, phit, Vx, P, omega, params) -> tuple[list[Array], bool]:
-    """Broadcast inputs to (N,) float arrays; apply the column-sum rules of spec §3.1."""
+_INPUT_NAMES = ('Fz', 'kappa', 'alpha', 'gamma', 'phit', 'Vx', 'P', 'omega')
+
+
+def _inputs(Fz, kappa, alpha, gamma, phit, Vx, P, omega, params) -> tuple[Array, bool]:
+    """Broadcast inputs into one (8, N) float array; apply the column-sum rules of spec §3.1."""
     P0 = params[0] if not hasattr(params, 'FNOMIN') else params
-    Vx = P0.LONGVL if Vx is None else Vx
+    vals = (Fz, kappa, alpha, gamma, phit, P0.LONGVL if Vx is None else Vx,
+            0.0 if P is None else P, 0.0 if omega is None else omega)
     try:
-        arrs = np.broadcast_arrays(*(np.atleast_1d(np.asarray(x, dtype=float))
-                                     for x in (Fz, kappa, alpha, gamma, phit, Vx,
-                                               0.0 if P is None else P,
-                                               0.0 if omega is None else omega)))
+        n = max(np.size(v) for v in vals)
+        X = np.empty((8, n))
+        for i, v in enumerate(vals):
+            X[i] = np.ravel(v) if np.ndim(v) > 1 else v
     except (ValueError, TypeError) as err:
         raise ModelInputError(f'inputs cannot be broadcast to one row count: {err}') from None
-    arrs = [np.ascontiguousarray(a.ravel()) for a in arrs]
-    for name, a in zip(('Fz', 'kappa', 'alpha', 'gamma', 'phit', 'Vx', 'P', 'omega'), arrs,
-                       strict=True):
-        if not np.all(np.isfinite(a)):
-            raise ModelInputError(f'input {name} contains NaN or Inf')
-    if P is None or arrs[6].sum() == 0.0:                               # §3.1 column-sum rule
-        arrs[6] = np.full_like(arrs[0], P0.INFLPRES)
-    omega_given = omega is not None and arrs[7].sum() != 0.0
-    return arrs, omega_given
+    if not np.isfinite(X).all():
+        bad = [name for name, row in zip(_INPUT_NAMES, X, strict=True)
+               if not np.isfinite(row).all()]
+        raise ModelInputError(f'input {", ".join(bad)} contains NaN or Inf')
+    if P is None or X[6].sum() == 0.0:                                  # §3.1 column-sum rule
+        X[6] = P0.INFLPRES
+    omega_given = omega is not None and X[7].sum() != 0.0
+    return X, omega_given
 
 
+@functools.lru_cache(maxsize=64)
 def _resolve_mode(mode, preset: str, use_mode) -> Mode:
     M = Mode.from_code(mode, preset) if not isinstance(mode, Mode) else mode
     return M.with_use_mode(use_mode) if use_mode is not None else M
@@ -267,16 +275,17 @@ def evaluate(params, Fz, kappa, alpha, gamma=0.0, phit=0.0, Vx=None, P=None, ome
     """
     M = _resolve_mode(mode, preset, use_mode)
     cols, omega_given = _inputs(Fz, kappa, alpha, gamma, phit, Vx, P, omega, params)
-    out = _rows(params, M, cols, omega_given, None)[:30]
+    full = _rows(params, M, cols, omega_given, None)
+    out = full[:30]
     if M.limits and np.any(out[17] < 0.0):                              # §3.15.6 muy rule
         out[17] = np.abs(out[17])
-    out[28] = _inst_kya(out[1], cols, params, M, out[25])
+    out[28] = _inst_kya(out[1], full[33], out[25])
     if _finite:
         out = _sanitize(out)
     return Outputs(*out)
 
 
-def _inst_kya(Fy: Array, cols, params, M: Mode, Kya: Array) -> Array:
+def _inst_kya(Fy: Array, alpha: Array, Kya: Array) -> Array:
     """Instantaneous cornering stiffness dFy/dalpha between consecutive rows (E122).
 
     Uses the processed alpha; where consecutive alphas are equal (MFeval: ±Inf/NaN) the
@@ -285,21 +294,11 @@ def _inst_kya(Fy: Array, cols, params, M: Mode, Kya: Array) -> Array:
     n = Fy.shape[0]
     if n == 1:
         return np.zeros(1)
-    a = _processed_alpha(cols, params, M)
-    dF, da = np.diff(Fy), np.diff(a)
+    dF, da = np.diff(Fy), np.diff(alpha)
     with np.errstate(all='ignore'):
-        k = np.where(da != 0.0, dF / np.where(da != 0.0, da, 1.0), Kya[:-1])
+        k = dF / da
+    k = np.where(np.isfinite(k), k, Kya[:-1])
     return np.append(k, k[-1])
-
-
-def _processed_alpha(cols, params, M: Mode) -> Array:
-    """Processed alpha of spec §3.2 (P9-P10) for E122."""
-    Fz, k, a, g, pt, vx, p, _ = cols
-    per_row = not hasattr(params, 'FNOMIN')
-    if per_row:
-        return a
-    with np.errstate(all='ignore'):
-        return preprocess(NP, params, M, Fz, k, a, g, pt, vx, p).alpha + 0.0 * a
 
 
 def mfeval(tir_or_params, inputs, mode: int = 111, preset: str = 'mfeval') -> Array:
@@ -333,7 +332,7 @@ def forces(params, Fz, kappa, alpha, gamma=0.0, phit=0.0, Vx=None, omega=None, p
     M = Mode.transient() if mode is None else mode
     cols, _ = _inputs(Fz, kappa, alpha, gamma, phit, Vx, None, omega, params)
     ph = None if phi is None else np.broadcast_to(np.asarray(phi, float),
-                                                  cols[0].shape).ravel()
+                                                  cols[0].shape).ravel().copy()
     out = _sanitize(_rows(params, M, cols, omega is not None, ph))
     return Forces(*(out[i] for i in _FORCE_IDX))
 

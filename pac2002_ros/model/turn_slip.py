@@ -70,14 +70,14 @@ def spin_moment(xp, P, pre, Fz_M, muy, eps_gamma, Gyk, gamma_abs) -> SpinMoment:
     """
     R0 = P.UNLOADED_RADIUS
     dfz, phit = pre.dfz, pre.phit
-    Mzphi_inf = P.QCRP1 * xp.abs(muy) * R0 * Fz_M * xp.sqrt(Fz_M / pre.Fz0p) * P.LMP  # E67 [B 4.95]
+    Mzphi_inf = P.QCRP1 * xp.abs(muy) * R0 * Fz_M * xp.sqrt(Fz_M / pre.Fz0p) * P.LMP  # E67
     Mzphi_inf = xp.where(Mzphi_inf < MZPHI_INF_MIN, MZPHI_INF_MIN, Mzphi_inf)  # guard §3.9
     CDrphi = P.QDRP1                                                    # E68 [B 4.96]
     s_c = xp.sin(0.5 * xp.pi * CDrphi)
     s_c = xp.where(xp.abs(s_c) < TINY, TINY, s_c)                       # guard (QDRP1 = 0) [R]
     DDrphi = Mzphi_inf / s_c                                            # E68 [B 4.94]
     Kzgr0 = Fz_M * R0 * ((P.QDZ8 + P.QDZ9 * dfz)
-                         + (P.QDZ10 + P.QDZ11 * dfz) * gamma_abs) * P.LKZC  # E69 book form [B 4.99]
+                         + (P.QDZ10 + P.QDZ11 * dfz) * gamma_abs) * P.LKZC  # E69 book
     den = CDrphi * DDrphi * (1.0 - eps_gamma)
     den = xp.where(xp.abs(den) < TINY, TINY * xp.sgnp(den), den)        # guard (eps_gamma = 1) [R]
     BDrphi = Kzgr0 / den                                                # E70 [M]
