@@ -17,7 +17,8 @@ from pac2002_ros.model.params import read_tir
 from pac2002_ros.model.steady_state import evaluate
 
 TIR = Path(__file__).resolve().parents[1] / 'data' / 'tir'
-TIRES = sorted(p.stem for p in TIR.glob('*.tir') if '_mm_' not in p.stem and '_inch' not in p.stem)
+TIRES = ('335_65R22_5_G275MSA_60psi', 'HMMWV_Pac02Tire', 'MagicFormula52_Parameters',
+         'mf_185_80R14', 'pac2002_235_60R16', 'suv_Pac02Tire')
 MODES = (111, 121, 211, 221, 112, 122, 212, 222)
 PRESETS = ('mfeval', 'pac2002')
 

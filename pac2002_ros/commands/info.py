@@ -1,0 +1,73 @@
+"""``pac2002 info``: what was read from a .tir file (issue 2).
+
+Format, FITTYP, the file's [UNITS], dimensions, FNOMIN and R0, validity ranges, scaling
+factors that differ from 1, which defaults were used, the reader's warnings, and a small
+table of steady-state forces at a few slips (nominal load, the file's LONGVL).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+import numpy as np
+
+from pac2002_ros.model.keys import SCALING_NAMES
+from pac2002_ros.model.params import read_tir
+from pac2002_ros.model.steady_state import evaluate
+from pac2002_ros.model.tir import parse_text
+
+UNIT_KEYS = ('LENGTH', 'FORCE', 'ANGLE', 'MASS', 'TIME', 'PRESSURE')
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Add the ``info`` options."""
+    parser.add_argument('--tir', required=True, help='tyre property file (.tir)')
+    parser.add_argument('--no-table', action='store_true', help='omit the force table')
+
+
+def _file_units(path: str) -> dict[str, str]:
+    """Return the [UNITS] entries as written in the file."""
+    tf = parse_text(Path(path).read_text(encoding='utf-8', errors='replace'), path)
+    return {e.key: str(e.value) for e in tf.in_section('UNITS') if e.key in UNIT_KEYS}
+
+
+def force_table(params) -> list[str]:
+    """Lines of Fx, Fy, Mz at FNOMIN and LONGVL for a few pure slips (mode 111)."""
+    lines = [f'{"kappa":>8} {"alpha[deg]":>10} {"Fx[N]":>10} {"Fy[N]":>10} {"Mz[Nm]":>9}']
+    kappa = np.array([0.0, 0.02, 0.05, 0.1, -0.1, 0.0, 0.0, 0.0, 0.05])
+    alpha = np.radians([0.0, 0.0, 0.0, 0.0, 0.0, 1.0, 4.0, 10.0, 4.0])
+    out = evaluate(params, params.FNOMIN, kappa, alpha, 0.0, 0.0, params.LONGVL, mode=111)
+    for k, a, fx, fy, m in zip(kappa, alpha, out.Fx, out.Fy, out.Mz, strict=True):
+        lines.append(f'{k:8.3f} {math.degrees(a):10.1f} {fx:10.1f} {fy:10.1f} {m:9.2f}')
+    return lines
+
+
+def main(args: argparse.Namespace) -> int:
+    """Run ``pac2002 info``."""
+    p = read_tir(args.tir)
+    units = _file_units(args.tir)
+    print(f'file:      {Path(args.tir).resolve()}')
+    print(f'format:    {p.PROPERTY_FILE_FORMAT or "?"}  FITTYP {p.FITTYP}  USE_MODE {p.USE_MODE}'
+          f'  TYRESIDE {p.TYRESIDE}')
+    print('units:     ' + (', '.join(f'{k}={v}' for k, v in units.items()) or 'none (SI)')
+          + '  -> stored in SI')
+    print(f'size:      R0 {p.UNLOADED_RADIUS:.4f} m  width {p.WIDTH:.4f} m  '
+          f'rim radius {p.RIM_RADIUS:.4f} m')
+    print(f"load:      FNOMIN {p.FNOMIN:.1f} N  LFZO {p.LFZO:g}  (Fz0' = "
+          f'{p.LFZO * p.FNOMIN:.1f} N)  Cz {p.VERTICAL_STIFFNESS:.0f} N/m')
+    print(f'speed:     LONGVL {p.LONGVL:g} m/s  VXLOW {p.VXLOW:g} m/s')
+    print(f'ranges:    Fz [{p.FZMIN:g}, {p.FZMAX:g}] N  kappa [{p.KPUMIN:g}, {p.KPUMAX:g}]  '
+          f'alpha [{p.ALPMIN:g}, {p.ALPMAX:g}] rad  gamma [{p.CAMMIN:g}, {p.CAMMAX:g}] rad')
+    scaled = [f'{n}={getattr(p, n):g}' for n in SCALING_NAMES if getattr(p, n) != 1.0]
+    print('scaling:   ' + (', '.join(scaled) if scaled else 'all 1'))
+    print(f'defaults:  {len(p.defaults_used)} keys absent from the file took spec §2.6 '
+          'defaults' + (f': {", ".join(p.defaults_used)}' if p.defaults_used else ''))
+    for w in p.warnings:
+        print(f'warning:   {w}')
+    if not args.no_table:
+        print('\nsteady state at Fz = FNOMIN, Vx = LONGVL, gamma = 0 (mode 111):')
+        for line in force_table(p):
+            print('  ' + line)
+    return 0
