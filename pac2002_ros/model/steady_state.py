@@ -229,6 +229,27 @@ def _resolve_mode(mode, preset: str, use_mode) -> Mode:
     return M.with_use_mode(use_mode) if use_mode is not None else M
 
 
+def mirrored(params, side: str | None, use_mode: int | None = None) -> bool:
+    """Whether the tyre is used mirrored (spec §1.5): ``side`` differs from TYRESIDE.
+
+    ``side`` is 'left' or 'right' (None: as measured); 'UNKNOWN' counts as LEFT [C].  A
+    negative file USE_MODE also mirrors [A].
+    """
+    flip = use_mode is not None and use_mode < 0
+    if side is None:
+        return flip
+    s = side.upper()
+    if s not in ('LEFT', 'RIGHT'):
+        raise ModelInputError(f"side must be 'left' or 'right', got {side!r}")
+    measured = 'RIGHT' if str(getattr(params, 'TYRESIDE', 'LEFT')).upper() == 'RIGHT' else 'LEFT'
+    return flip != (s != measured)
+
+
+_MIRROR_INPUTS = (2, 3, 4)        # alpha, gamma, phit            (E10)
+_MIRROR_OUTPUTS = (1, 3, 5, 21)   # Fy, Mx, Mz, Mzr                (E11)
+_MIRROR_ECHO = (7, 8, 9, 33)      # echoed alpha, gamma, phit, processed alpha
+
+
 def _sanitize(out: Array) -> Array:
     """Documented last-resort clamp: a non-finite value becomes 0 (never seen in tests) [R]."""
     if not np.all(np.isfinite(out)):
@@ -238,7 +259,7 @@ def _sanitize(out: Array) -> Array:
 
 def evaluate(params, Fz, kappa, alpha, gamma=0.0, phit=0.0, Vx=None, P=None, omega=None,
              mode: int | Mode = 111, preset: str = 'mfeval', use_mode: int | None = None,
-             *, _finite: bool = True) -> Outputs:
+             side: str | None = None, *, _finite: bool = True) -> Outputs:
     """Steady-state forces, moments and extras for N input rows (spec §3).
 
     Parameters
@@ -266,7 +287,11 @@ def evaluate(params, Fz, kappa, alpha, gamma=0.0, phit=0.0, Vx=None, P=None, ome
     preset : str
         ``'mfeval'`` (reference semantics) or ``'pac2002'`` (Adams/seed switches, spec §4).
     use_mode : int, optional
-        File USE_MODE channel selection (0..4, spec §2.5), e.g. ``params.USE_MODE``.
+        File USE_MODE channel selection (0..4, spec §2.5), e.g. ``params.USE_MODE``;
+        negative mirrors the tyre.
+    side : {'left', 'right'}, optional
+        Side of the vehicle the tyre is mounted on; mirrored (E10-E11) if it differs from
+        the file's TYRESIDE.
 
     Returns
     -------
@@ -275,7 +300,12 @@ def evaluate(params, Fz, kappa, alpha, gamma=0.0, phit=0.0, Vx=None, P=None, ome
     """
     M = _resolve_mode(mode, preset, use_mode)
     cols, omega_given = _inputs(Fz, kappa, alpha, gamma, phit, Vx, P, omega, params)
+    flip = mirrored(params, side, use_mode)
+    if flip:
+        cols[_MIRROR_INPUTS, :] *= -1.0                                 # E10
     full = _rows(params, M, cols, omega_given, None)
+    if flip:
+        full[_MIRROR_OUTPUTS + _MIRROR_ECHO, :] *= -1.0                 # E11
     out = full[:30]
     if M.limits and np.any(out[17] < 0.0):                              # §3.15.6 muy rule
         out[17] = np.abs(out[17])
@@ -321,19 +351,25 @@ def mfeval(tir_or_params, inputs, mode: int = 111, preset: str = 'mfeval') -> Ar
 
 
 def forces(params, Fz, kappa, alpha, gamma=0.0, phit=0.0, Vx=None, omega=None, phi=None,
-           mode: Mode | None = None) -> Forces:
+           mode: Mode | None = None, mirror: bool = False) -> Forces:
     """Fast steady-state evaluation for the transient models (one call per step).
 
     Same formulas as :func:`evaluate`; ``omega`` [rad/s] is used whenever given (no
     column-sum rule), ``phi`` [1/m] overrides the spin of E25-E29 (transient spin, E144).
     ``params`` may be one TireParams or a sequence with one per row.  Default mode:
-    ``Mode.transient()``.
+    ``Mode.transient()``.  ``mirror`` applies E10-E11 (see :func:`mirrored`).
     """
     M = Mode.transient() if mode is None else mode
     cols, _ = _inputs(Fz, kappa, alpha, gamma, phit, Vx, None, omega, params)
     ph = None if phi is None else np.broadcast_to(np.asarray(phi, float),
                                                   cols[0].shape).ravel().copy()
-    out = _sanitize(_rows(params, M, cols, omega is not None, ph))
+    if mirror:
+        cols[_MIRROR_INPUTS, :] *= -1.0                                 # E10
+        ph = None if ph is None else -ph
+    out = _rows(params, M, cols, omega is not None, ph)
+    if mirror:
+        out[_MIRROR_OUTPUTS + (31,), :] *= -1.0                         # E11 (+ Mzphi)
+    out = _sanitize(out)
     return Forces(*(out[i] for i in _FORCE_IDX))
 
 
