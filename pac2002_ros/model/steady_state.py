@@ -318,15 +318,23 @@ def evaluate(params, Fz, kappa, alpha, gamma=0.0, phit=0.0, Vx=None, P=None, ome
 def _inst_kya(Fy: Array, alpha: Array, Kya: Array) -> Array:
     """Instantaneous cornering stiffness dFy/dalpha between consecutive rows (E122).
 
-    Uses the processed alpha; where consecutive alphas are equal (MFeval: ±Inf/NaN) the
-    analytic Kya is returned instead, so the column is always finite [R].
+    Uses the processed alpha; where the difference quotient is not finite (equal
+    consecutive alphas: MFeval gives ±Inf/NaN) the analytic Kya is returned instead, so the
+    column is always finite [R].
     """
     n = Fy.shape[0]
     if n == 1:
         return np.zeros(1)
-    dF, da = np.diff(Fy), np.diff(alpha)
+    if n <= SMALL_N:
+        F, a, K = Fy.tolist(), alpha.tolist(), Kya.tolist()
+        k = []
+        for i in range(n - 1):
+            q = PY.div(F[i + 1] - F[i], a[i + 1] - a[i])
+            k.append(q if q - q == 0.0 else K[i])                       # finite test
+        k.append(k[-1])
+        return np.array(k)
     with np.errstate(all='ignore'):
-        k = dF / da
+        k = np.diff(Fy) / np.diff(alpha)
     k = np.where(np.isfinite(k), k, Kya[:-1])
     return np.append(k, k[-1])
 
