@@ -48,6 +48,16 @@ def contact_half_length(xp, P, uFz, dpi):
     return R0 * (qa2 * f + qa1 * xp.sqrt(xp.where(f > 0.0, f, 0.0)))    # E114 [M]
 
 
+def q_fz1(P) -> float:
+    """Q_FZ1 of the MF 6.1 load-deflection law from VERTICAL_STIFFNESS (E115) [P eq 4].
+
+    A negative discriminant (Q_FZ2 too large) gives 0 [R].
+    """
+    k = P.VERTICAL_STIFFNESS * P.UNLOADED_RADIUS / P.FNOMIN
+    disc = k * k - 4.0 * P.Q_FZ2
+    return math.sqrt(disc) if disc >= 0.0 else 0.0
+
+
 def deflection(xp, P, Fz_R, R_omega, omega_out, Fx, Fy, dpi):
     """Deflection rho, loaded radius Rl [m] and vertical stiffness Cz [N/m] (E115-E118).
 
@@ -55,10 +65,8 @@ def deflection(xp, P, Fz_R, R_omega, omega_out, Fx, Fy, dpi):
     Q_FZ2 = 0 gives the linear law; a negative discriminant gives rho = 0.
     """
     R0, FN = P.UNLOADED_RADIUS, P.FNOMIN
-    k = P.VERTICAL_STIFFNESS * R0 / FN
     Q_FZ2 = P.Q_FZ2
-    qfz1_sq = k * k - 4.0 * Q_FZ2
-    Q_FZ1 = math.sqrt(qfz1_sq) if qfz1_sq >= 0.0 else 0.0              # E115 [P eq 4]
+    Q_FZ1 = q_fz1(P)                                                    # E115 [P eq 4]
     fx, fy = P.Q_FCX * Fx / FN, P.Q_FCY * Fy / FN
     E = ((1.0 + P.Q_V2 * (R0 / P.LONGVL) * xp.abs(omega_out) - fx * fx - fy * fy)
          * (1.0 + P.PFZ1 * dpi) * FN)                                   # E116 [B A3.3]

@@ -54,4 +54,6 @@ def combined_fx(xp, P, M, pre, Fx0, gamma_sx):
     B1 = Bxa * a_s
     Gxa0 = xp.where(xp.abs(Gxa0) < TINY, TINY, Gxa0)  # zero only if |RCX1| > 1: guard [R]
     Gxa = xp.cos(Cxa * xp.atan(B1 - Exa * (B1 - xp.atan(B1)))) / Gxa0  # E85 [B 4.E51] [S 31]
+    if M.clamp_G:
+        Gxa = xp.where(Gxa < 0.0, 0.0, Gxa)                             # transient mode [R]
     return Gxa * Fx0                                                    # E86 [B 4.E50] [S 30]

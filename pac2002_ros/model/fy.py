@@ -116,4 +116,6 @@ def combined_fy(xp, P, M, pre, Fy0, muy, zeta2, gamma_sy) -> CombinedFy:
     Gyk0 = xp.where(xp.abs(Gyk0) < TINY, TINY, Gyk0)  # zero only if |RCY1| > 1: guard [R]
     B1 = Byk * ks
     Gyk = xp.cos(Cyk * xp.atan(B1 - Eyk * (B1 - xp.atan(B1)))) / Gyk0   # E95 [B 4.E59-60] [S 32]
+    if M.clamp_G:
+        Gyk = xp.where(Gyk < 0.0, 0.0, Gyk)                             # transient mode [R]
     return CombinedFy(Gyk * Fy0 + SVyk, SVyk, Gyk)                      # E96 [B 4.E58]

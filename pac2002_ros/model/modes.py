@@ -28,6 +28,7 @@ class Mode:
     fade_offsets : multiply SHx, SVx, SHy, SVy, SVyk by w_s below VXLOW (E37, E47, E88).
     fade_moments : multiply t and Mzr by w_s below VXLOW (E100).
     clamp_E : clamp Ex, Ey, Et, Exa, Eyk, EHyphi to <= 1 (E39, E52, E65, E81, E90).
+    clamp_G : clamp the combined-slip weights Gxa, Gyk to >= 0 (transient models) [R].
     combined : combined-slip weighting (file USE_MODE 4); False = uncombined (USE_MODE 3, §2.5).
     fx_on, fy_on : channel selection of file USE_MODE 0..2 (Fx/My and Fy/Mx/Mz).
     camber_scale : pac2002 preset: gamma·LGAX/LGAY/LGAZ in the camber terms (§4 #1).
@@ -45,6 +46,7 @@ class Mode:
     fade_offsets: bool = True
     fade_moments: bool = True
     clamp_E: bool = True
+    clamp_G: bool = False
     combined: bool = True
     fx_on: bool = True
     fy_on: bool = True
@@ -80,10 +82,13 @@ class Mode:
         No input saturation and no MFeval low-speed slip scaling (the transient states handle
         standstill); offsets SHx, SVx, SHy, SVy, SVyk still fade below VXLOW so that a tyre at
         rest with zero deflection carries no force; t and Mzr are not faded (a deflected tyre
-        at rest keeps its aligning moment); E <= 1 always [R].
+        at rest keeps its aligning moment); E <= 1 always; Gxa, Gyk >= 0, since with
+        RCX1 > 1 the combined weight turns negative at large slip angles and would give the
+        contact body a negative stiffness [R].
         """
         mode = cls(limits=False, alpha_star=False, turn_slip=turn_slip, saturate=False,
-                   low_speed_slip=False, fade_offsets=True, fade_moments=False, clamp_E=True)
+                   low_speed_slip=False, fade_offsets=True, fade_moments=False, clamp_E=True,
+                   clamp_G=True)
         return mode.with_preset(preset)
 
     def with_preset(self, preset: str) -> Mode:

@@ -15,7 +15,7 @@ import numpy as np
 import numpy.typing as npt
 
 from pac2002_ros.errors import ModelInputError
-from pac2002_ros.model import extras, fx, fy, mx_my, mz, turn_slip
+from pac2002_ros.model import extras, fx, fy, mx_my, mz, specialize, turn_slip
 from pac2002_ros.model.backend import NP, PY
 from pac2002_ros.model.common import EPS_M, preprocess, rolling_radius
 from pac2002_ros.model.modes import Mode
@@ -169,6 +169,33 @@ def _solve(xp, P, M: Mode, Fz, kappa, alpha, gamma, phit, Vx, p, omega, phi=None
 
 
 _NCOL = 34  # 30 outputs + a, Mzphi, Mzphi_inf, processed alpha
+SPECIALIZE = True  # plain-float rows use the kernel compiled for the tyre (specialize.py)
+
+
+def _kernel(P, M: Mode):
+    """Return the plain-float solver for (P, M): the specialised kernel once warm."""
+    if SPECIALIZE:
+        fn = specialize.kernel(P, M)
+        if fn is not None:
+            return fn
+    return _solve
+
+
+def _row(solve, P, M: Mode, *args) -> tuple:
+    """Evaluate one row on plain floats, falling back to numpy on a float overflow.
+
+    Absurd but finite inputs (1e300) make Python raise where numpy returns inf/nan; such a
+    row is evaluated on the numpy backend instead (IEEE semantics, then sanitised).
+    """
+    try:
+        return solve(PY, P, M, *args)
+    except (ValueError, OverflowError, ZeroDivisionError):
+        with np.errstate(all='ignore'):
+            vals = [np.array([np.nan if a is None else a], dtype=float) for a in args]
+            none = [a is None for a in args]
+            res = _solve(NP, P, M, *(None if n else v for v, n in zip(vals, none, strict=True)),
+                         vector=True)
+        return tuple(float(np.ravel(r)[0]) for r in res)
 
 
 def _rows(params, M: Mode, cols: Array, omega_given: bool, phi) -> Array:
@@ -181,10 +208,11 @@ def _rows(params, M: Mode, cols: Array, omega_given: bool, phi) -> Array:
         lists = cols.tolist()
         phis = phi.tolist() if phi is not None else None
         rows = []
+        solve = None if per_row else _kernel(params, M)
         for i, (Fz, k, a, g, pt, vx, p, om) in enumerate(zip(*lists, strict=True)):
-            rows.append(_solve(PY, params[i] if per_row else params, M, Fz, k, a, g, pt, vx, p,
-                               om if omega_given else None,
-                               phis[i] if phis is not None else None))
+            P = params[i] if per_row else params
+            rows.append(_row(solve or _kernel(P, M), P, M, Fz, k, a, g, pt, vx, p,
+                             om if omega_given else None, phis[i] if phis is not None else None))
         return np.array(rows, dtype=float).T.copy()
     out = np.empty((_NCOL, n))
     with np.errstate(all='ignore'):
@@ -376,7 +404,7 @@ def forces(params, Fz, kappa, alpha, gamma=0.0, phit=0.0, Vx=None, omega=None, p
         ph = None if ph is None else -ph
     out = _rows(params, M, cols, omega is not None, ph)
     if mirror:
-        out[_MIRROR_OUTPUTS + (31,), :] *= -1.0                         # E11 (+ Mzphi)
+        out[(*_MIRROR_OUTPUTS, 31), :] *= -1.0                         # E11 (+ Mzphi)
     out = _sanitize(out)
     return Forces(*(out[i] for i in _FORCE_IDX))
 
@@ -387,5 +415,6 @@ def forces_row(P, M: Mode, Fz: float, kappa: float, alpha: float, gamma: float, 
 
     For per-wheel loops in the transient models (no array overhead).  Inputs must be finite.
     """
-    r = _solve(PY, P, M, Fz, kappa, alpha, gamma, phit, Vx, P.INFLPRES, omega, phi)
-    return tuple(r[i] for i in _FORCE_IDX)
+    r = _row(_kernel(P, M), P, M, Fz, kappa, alpha, gamma, phit, Vx, P.INFLPRES, omega, phi)
+    # x - x == 0 is False only for NaN/Inf: the documented last-resort clamp of _sanitize
+    return tuple(v if v - v == 0.0 else 0.0 for v in (r[i] for i in _FORCE_IDX))

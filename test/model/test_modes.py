@@ -38,9 +38,15 @@ def test_bad_usemode_rejected(code):
 
 def test_usemode_digits():
     m = Mode.from_code(221)
-    assert not m.limits and m.alpha_star and not m.turn_slip and not m.clamp_E
+    assert not m.limits
+    assert m.alpha_star
+    assert not m.turn_slip
+    assert not m.clamp_E
     m = Mode.from_code(112)
-    assert m.limits and not m.alpha_star and m.turn_slip and m.clamp_E
+    assert m.limits
+    assert not m.alpha_star
+    assert m.turn_slip
+    assert m.clamp_E
     with pytest.raises(ModelInputError, match='preset'):
         Mode.from_code(111, 'adams')
 
@@ -58,10 +64,13 @@ def test_use_mode_1_and_2_select_channels(p):
     two = evaluate(p, mode=211, use_mode=2, **g)
     np.testing.assert_array_equal(one.Fx, full.Fx)
     np.testing.assert_array_equal(one.My, full.My)
-    assert np.all(one.Fy == 0) and np.all(one.Mz == 0) and np.all(one.Mx == 0)
+    assert np.all(one.Fy == 0)
+    assert np.all(one.Mz == 0)
+    assert np.all(one.Mx == 0)
     np.testing.assert_array_equal(two.Fy, full.Fy)
     np.testing.assert_array_equal(two.Mz, full.Mz)
-    assert np.all(two.Fx == 0) and np.all(two.My == 0)
+    assert np.all(two.Fx == 0)
+    assert np.all(two.My == 0)
 
 
 def test_use_mode_3_is_uncombined(p):
@@ -103,7 +112,8 @@ def test_pac2002_preset_turn_slip_shifts_fy(p):
 
 def test_mirroring_flips_lateral_outputs(p):
     g = _grid(p)
-    assert not mirrored(p, None) and mirrored(p, None, use_mode=-4)
+    assert not mirrored(p, None)
+    assert mirrored(p, None, use_mode=-4)
     side = 'right' if p.TYRESIDE != 'RIGHT' else 'left'
     assert mirrored(p, side)
     m = evaluate(p, mode=211, side=side, **g)

@@ -1,0 +1,288 @@
+"""Base of the fixed-step tyre models: wheel state, outputs, book keeping (spec §5, STYLE §3.3).
+
+Like scipy's ``OdeSolver``: :class:`TransientModel` validates (``dt > 0``, shapes, finite
+inputs), handles the airborne wheel (Fz <= 0: states reset, forces zero) and keeps the books
+(time, step count, per-wheel parameters and modes); a subclass supplies the pure per-wheel
+update ``_update(c, state, dt, u, sl) -> (outputs, new_state)`` on plain floats (the node steps
+1-8 wheels at 1 kHz; numpy on 4-element arrays costs ~20x more than floats).
+
+One step, for every wheel: kinematic slips from the inputs (kinematics.py, E2-E8), the state
+advanced over ``dt`` with the inputs held (zero-order hold), the steady-state law evaluated at
+the new transient slips.  Coefficients that depend on the law's outputs (relaxation lengths,
+stiffnesses, contact length, slip-force slopes) are taken from the previous evaluation of the
+same wheel (one step lag, exact at constant inputs); a wheel without one (first step, after a
+reset or a parameter swap) is evaluated once more before its update.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, NamedTuple
+
+import numpy as np
+import numpy.typing as npt
+
+from pac2002_ros.errors import ModelInputError
+from pac2002_ros.model import backend
+from pac2002_ros.model.common import rolling_radius
+from pac2002_ros.model.kinematics import Slips, eps_gamma, wheel_slips
+from pac2002_ros.model.modes import Mode
+from pac2002_ros.model.steady_state import Forces, forces_row
+
+Array = npt.NDArray[np.float64]
+
+SIGMA_MIN = 1e-4  # relaxation lengths below this are "no relaxation" [m] (spec §5.1 guards)
+SLIP_MAX = 1e3    # bound of the transient slip states |kappa'|, |tan alpha'| (finite states) [R]
+
+_IDX = {name: i for i, name in enumerate(Forces._fields)}
+I_FX, I_FY, I_MZ, I_MX, I_MY = _IDX['Fx'], _IDX['Fy'], _IDX['Mz'], _IDX['Mx'], _IDX['My']
+I_KXK, I_KYA, I_MUY, I_A = _IDX['Kxk'], _IDX['Kya'], _IDX['muy'], _IDX['a']
+I_SX, I_SY, I_RL, I_T = _IDX['sigmax'], _IDX['sigmay'], _IDX['Rl'], _IDX['t']
+I_MZPHI, I_MZPHI_INF = _IDX['Mzphi'], _IDX['Mzphi_inf']
+
+
+class WheelState(NamedTuple):
+    """Inputs of one step for N wheels: (N,) arrays (or floats, broadcast), SI, ISO-W.
+
+    Velocities are those of the wheel centre in the wheel's road-plane frame (x forward along
+    the wheel plane, y left, z up); ``omega`` is the spin rate about the axle (> 0 rolling
+    forward), ``yaw_rate`` the yaw rate of the wheel about the road normal.
+    """
+
+    Vx: Any        # [m/s]
+    Vy: Any        # [m/s]
+    omega: Any     # [rad/s]
+    yaw_rate: Any  # [rad/s]
+    gamma: Any     # inclination angle [rad]
+    Fz: Any        # vertical load [N]; <= 0 means airborne
+
+
+class TireForces(NamedTuple):
+    """Outputs of one step for N wheels, each an (N,) float array (SI, ISO-W, at C).
+
+    ``kappa``, ``alpha``, ``phit`` are the kinematic slips of the wheel (kinematics.py);
+    ``kappa_t``, ``alpha_t`` the slips at which the steady-state law was evaluated (transient
+    slips; equal to the guarded kinematic slips for ``steady_state``).
+    """
+
+    Fx: Array
+    Fy: Array
+    Fz: Array
+    Mx: Array
+    My: Array
+    Mz: Array
+    kappa: Array
+    alpha: Array
+    phit: Array
+    kappa_t: Array
+    alpha_t: Array
+    Re: Array
+    Rl: Array
+
+
+class TireLaw:
+    """The steady-state tyre law evaluated by the transient models: the Magic Formula.
+
+    ``row`` returns the fields of ``steady_state.Forces`` as floats for one wheel; ``radius``
+    the effective and free rolling radius (E19-E21).  Tests substitute simpler laws.
+    """
+
+    def row(self, P, M: Mode, Fz: float, kappa: float, alpha: float, gamma: float,
+            phit: float, Vx: float, omega: float, phi: float | None) -> tuple:
+        """Steady-state Forces fields at one operating point (spec §3 via ``forces_row``)."""
+        return forces_row(P, M, Fz, kappa, alpha, gamma, phit, Vx, omega, phi)
+
+    def radius(self, P, Fz: float, omega: float, dpi: float) -> tuple[float, float]:
+        """Effective rolling radius Re and free radius R_omega [m] (E19-E21)."""
+        return rolling_radius(backend.PY, P, Fz, omega, dpi)
+
+
+class WheelConst:
+    """Per-wheel constants derived once from the parameters (rebuilt by ``set_params``)."""
+
+    def __init__(self, P, mode: Mode) -> None:
+        self.P = P
+        self.M = mode
+        self.turn_slip = mode.turn_slip
+        self.dpi = (P.INFLPRES - P.NOMPRES) / P.NOMPRES                 # E14 [B 4.E2b]
+        self.VXLOW = P.VXLOW if P.VXLOW > 0.0 else 1.0                 # denominator guard [R]
+        self.R0 = P.UNLOADED_RADIUS
+
+
+class TransientModel:
+    """Base of the tyre models stepped at a fixed rate; one state tuple per wheel.
+
+    Parameters
+    ----------
+    params : TireParams or sequence of TireParams
+        One parameter set for all wheels, or one per wheel.
+    n_wheels : int
+        Number of wheels N stepped together (>= 1).
+    turn_slip : bool
+        Turn slip and spin (parking torque with the transient models, spec §5.3); also on for
+        a wheel whose file has USE_MODE = ±25.
+    preset : str
+        ``'mfeval'`` or ``'pac2002'`` (spec §4 switches of the steady-state law).
+    law : TireLaw, optional
+        Steady-state law; the Magic Formula by default.
+    """
+
+    name = 'base'
+
+    def __init__(self, params, n_wheels: int = 1, turn_slip: bool = False,
+                 preset: str = 'mfeval', *, law: TireLaw | None = None) -> None:
+        if isinstance(n_wheels, bool) or not isinstance(n_wheels, int) or n_wheels < 1:
+            raise ModelInputError(f'n_wheels must be an integer >= 1, got {n_wheels!r}')
+        try:
+            plist = [params] * n_wheels if hasattr(params, 'FNOMIN') else list(params)
+        except TypeError:
+            raise ModelInputError('params must be a TireParams or a sequence of them') from None
+        if len(plist) != n_wheels:
+            raise ModelInputError(f'{len(plist)} parameter sets for {n_wheels} wheels')
+        self._n = n_wheels
+        self._turn_slip = bool(turn_slip)
+        self._preset = preset
+        Mode.transient(False, preset)                                   # validates preset
+        self.law = law if law is not None else TireLaw()
+        self._const = [self._constants(P) for P in plist]
+        self._state = [self._initial_state(c) for c in self._const]
+        self.t = 0.0
+        self.n_steps = 0
+
+    # -- public API -------------------------------------------------------------------------
+    @property
+    def n_wheels(self) -> int:
+        """Number of wheels N."""
+        return self._n
+
+    @property
+    def params(self) -> tuple:
+        """Current parameter set of every wheel."""
+        return tuple(c.P for c in self._const)
+
+    @property
+    def turn_slip(self) -> tuple[bool, ...]:
+        """Whether turn slip / spin is active, per wheel."""
+        return tuple(c.turn_slip for c in self._const)
+
+    def step(self, dt: float, wheel: WheelState) -> TireForces:
+        """Advance all wheels by ``dt`` [s] with inputs ``wheel`` held, return their forces.
+
+        Parameters
+        ----------
+        dt : float
+            Step [s], > 0 and finite.
+        wheel : WheelState
+            Inputs of the N wheels ((N,) arrays or floats).
+
+        Returns
+        -------
+        TireForces
+            (N,) arrays, finite for any finite input.
+        """
+        if not (isinstance(dt, (int, float, np.floating)) and 0.0 < dt < math.inf):
+            raise ModelInputError(f'dt must be a finite number > 0 s, got {dt!r}')
+        dt = float(dt)
+        cols = self._columns(wheel)
+        rows = []
+        for i, u in enumerate(zip(*cols, strict=True)):
+            out, self._state[i] = self._wheel_step(i, dt, u)
+            rows.append(out)
+        self.t += dt
+        self.n_steps += 1
+        return TireForces(*np.array(rows, dtype=float).T)
+
+    def set_params(self, i: int, params) -> None:
+        """Swap the parameters of wheel ``i`` (e.g. live scaling factors); states are kept."""
+        if isinstance(i, bool) or not isinstance(i, int) or not 0 <= i < self._n:
+            raise ModelInputError(f'wheel index must be in 0..{self._n - 1}, got {i!r}')
+        if not hasattr(params, 'FNOMIN'):
+            raise ModelInputError(f'set_params needs a TireParams, got {type(params).__name__}')
+        self._const[i] = self._constants(params)
+        self._state[i] = self._invalidate(self._state[i])
+
+    def reset(self, mask=None) -> None:
+        """Zero the states of the wheels selected by ``mask`` ((N,) bool; None = all)."""
+        try:
+            sel = [True] * self._n if mask is None else [bool(m) for m in np.broadcast_to(
+                np.asarray(mask, dtype=bool), (self._n,))]
+        except ValueError:
+            raise ModelInputError(f'mask must be broadcastable to ({self._n},)') from None
+        for i, s in enumerate(sel):
+            if s:
+                self._state[i] = self._initial_state(self._const[i])
+
+    # -- per-wheel machinery ----------------------------------------------------------------
+    def _constants(self, P) -> WheelConst:
+        use = int(P.USE_MODE)
+        ts = self._turn_slip or abs(use) == 25                          # spec §2.5, §5.3
+        mode = Mode.transient(ts, self._preset).with_use_mode(use)
+        return WheelConst(P, mode)
+
+    def _columns(self, wheel: WheelState) -> list[list[float]]:
+        if not isinstance(wheel, tuple) or len(wheel) != 6:
+            raise ModelInputError('wheel must be a WheelState(Vx, Vy, omega, yaw_rate, gamma, Fz)')
+        n = self._n
+        cols = []
+        for name, x in zip(WheelState._fields, wheel, strict=True):
+            if isinstance(x, np.ndarray):
+                if x.shape == (n,):
+                    col = x.astype(float, copy=False).tolist()
+                elif x.size == 1:
+                    col = [float(x.reshape(()))] * n
+                else:
+                    raise ModelInputError(f'{name} has shape {x.shape}, expected ({n},)')
+            elif isinstance(x, (int, float, np.floating, np.integer)) and not isinstance(x, bool):
+                col = [float(x)] * n
+            else:
+                try:
+                    col = [float(v) for v in x]
+                except (TypeError, ValueError):
+                    raise ModelInputError(f'{name} must be numbers, got {x!r}') from None
+                if len(col) != n:
+                    raise ModelInputError(f'{name} has {len(col)} values for {n} wheels')
+            if not math.isfinite(math.fsum(col)):      # cheap test first; fsum may overflow
+                for v in col:
+                    if not math.isfinite(v):
+                        raise ModelInputError(f'{name} contains NaN or Inf: {col}')
+            cols.append(col)
+        return cols
+
+    def _wheel_step(self, i: int, dt: float, u: tuple) -> tuple[tuple, Any]:
+        c = self._const[i]
+        Vx, Vy, omega, yaw_rate, gamma, Fz = u
+        P = c.P
+        if Fz <= 0.0:                                                   # airborne (§5.2 reset)
+            Re, R_om = self.law.radius(P, 0.0, omega, c.dpi)
+            sl = wheel_slips(backend.PY, Vx, Vy, omega, yaw_rate, gamma, Re, 0.0, c.VXLOW)
+            return ((0.0, 0.0, 0.0, 0.0, 0.0, 0.0, sl.kappa, sl.alpha, sl.phit, 0.0, 0.0, Re,
+                     R_om), self._initial_state(c))
+        try:
+            Re, _ = self.law.radius(P, Fz, omega, c.dpi)
+            sl = wheel_slips(backend.PY, Vx, Vy, omega, yaw_rate, gamma, Re, eps_gamma(P, Fz),
+                             c.VXLOW)
+            (Fx, Fy, Mx, My, Mz, kt, at, Rl), state = self._update(c, self._state[i], dt, u, sl)
+            ok = math.isfinite(Fx + Fy + Mx + My + Mz + kt + at + Rl + sl.kappa + sl.alpha
+                               + sl.phit + Re)
+        except (OverflowError, ZeroDivisionError):    # float overflow of absurd inputs
+            ok = False
+        if not ok:
+            # last resort, never reached with physical inputs: drop the state, zero output [R]
+            return ((0.0, 0.0, Fz, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c.R0, c.R0),
+                    self._initial_state(c))
+        return (Fx, Fy, Fz, Mx, My, Mz, sl.kappa, sl.alpha, sl.phit, kt, at, Re, Rl), state
+
+    # -- subclass interface -----------------------------------------------------------------
+    def _initial_state(self, c: WheelConst) -> Any:
+        """State of a wheel at rest, undeflected (also after Fz <= 0)."""
+        return None
+
+    def _invalidate(self, state: Any) -> Any:
+        """Drop the cached law outputs from ``state`` (after a parameter swap)."""
+        return state
+
+    def _update(self, c: WheelConst, state: Any, dt: float, u: tuple,
+                sl: Slips) -> tuple[tuple, Any]:
+        """Pure update of one wheel: ``((Fx, Fy, Mx, My, Mz, kappa_t, alpha_t, Rl), state)``."""
+        raise NotImplementedError
+

@@ -1,0 +1,288 @@
+"""Contact-mass model: a contact body on carcass springs, sliding under the slip forces.
+
+Spec §5.2 (E129-E140, [S 45-56]); turn slip / parking with sigma_phi = sigma_c (E141-E144).
+States per wheel: carcass deflections u, v [m] and yaw deflection beta [rad] of the body
+relative to the rim; its sliding velocities Vcx, Vcy [m/s] and yaw rate r_c [rad/s]; the tread
+slips kappa~ and q = tan(alpha') (E133-E134); phi_M [1/m] with turn slip.
+
+Equations (rim-side slip velocities Vsx, Vsy, yaw rate of the wheel about z_W; w = |Vx|)::
+
+    du/dt = Vcx - Vsx,  dv/dt = Vcy - Vsy,  dbeta/dt = r_c - yaw_rate                 E132
+    m_c·(dVcx/dt - r_c·Vcy) = Fsx - c_x·u - k_x·du/dt                               E129
+    m_c·(dVcy/dt + r_c·Vcx) = Fsy - c_y·v - k_y·dv/dt                               E130
+    J_c·dr_c/dt = Msz - c_psi·beta - k_psi·dbeta/dt                                 E131
+    sigma_c·dkappa~/dt + w·kappa~ = -Vcx                                            E134
+    sigma_c·dq/dt + w·q = Vcy - Vx·(beta - beta_st),   beta_st = Msz/c_psi          E133, E135
+    Fsx, Fsy, Msz = law(kappa' = kappa~·sgn⁺(Vx), alpha' = atan q)                  E139
+    wheel forces: Fx = c_x·u + k_x·du/dt, Fy = c_y·v + k_y·dv/dt,
+                  Mz = c_psi·beta + k_psi·dbeta/dt                                  E140
+
+Reconstructions [R]: kappa' = kappa~·sgn⁺(Vx) (the sign convention of E125, so that kappa' is the
+spec §1.2 slip -Vsx/Vx in reverse too); ``-Vx·(beta - beta_st)`` equals the seed's
+``-Vx·beta + |Vx|·beta_st`` for Vx >= 0 and keeps the steady state exact for Vx < 0.
+
+Integration (stiff, body modes ~100-300 Hz): linearly implicit (Rosenbrock-) Euler, L-stable,
+on the subsystems (u, Vcx, kappa~) and (v, Vcy, q, beta, r_c), each solved in closed form.
+The slip forces are linearised about the previous evaluation with secant slopes (the slope
+of the chord from the origin, which for a concave Magic Formula curve lies between the tangent
+and the initial stiffness Kxk, |Kya|; see ``_slope``), dMsz/dq = -t·dFsy/dq (kept only where
+it stiffens yaw); the Coriolis terms are explicit.
+The fixed point is the exact steady state: Vcx = Vsx, Vcy = Vsy, beta = beta_st, so
+kappa' = -Vsx/Vx, tan alpha' = Vsy/|Vx| and the wheel forces equal the law's forces.
+
+Parameters (file value where present, else the proposals of spec §5.2, all [R])::
+
+    c_x   = LONGITUDINAL_STIFFNESS·(1 + PCFX1·dfz + PCFX2·dfz²)·(1 + PCFX3·dpi) if in the file
+            (E119), else Kxk/max(sigma_kappa - a, 0.5·sigma_kappa), else (no sigma_kappa)
+            LONGITUDINAL_STIFFNESS (its §2.6 default)
+    c_y   = same with LATERAL_STIFFNESS, PCFY*, |Kya|, sigma_alpha
+    c_psi = YAW_STIFFNESS if in the file, else c_y·(a³/3 + a²·s + a·s²)/(a + s),
+            s = max(sigma_alpha - a, 0)
+    m_c   = m_tyre·2a/(2π·R0), m_tyre = MASS, else TIRE_MASS, else 9.3 kg
+    J_c   = m_c·((2a)² + WIDTH²)/12
+    k_x, k_y, k_psi = 2·zeta_c·sqrt(c·m) (J_c for psi), zeta_c = 0.5
+    sigma_c = a·max(1 - theta·xi, 0.05),  theta = |Kya|/(3·|muy|·Fz),
+    xi = sqrt(q² + (Kxk/Kya)²·kappa'²)/max(|1 + kappa'|, 0.05)                      E136-E138
+"""
+
+from __future__ import annotations
+
+import math
+
+from pac2002_ros.errors import ModelInputError
+from pac2002_ros.model.extras import carcass_stiffness
+from pac2002_ros.model.kinematics import eps_gamma
+from pac2002_ros.model.transient.base import (
+    I_A,
+    I_FX,
+    I_FY,
+    I_KXK,
+    I_KYA,
+    I_MUY,
+    I_MX,
+    I_MY,
+    I_MZ,
+    I_MZPHI,
+    I_MZPHI_INF,
+    I_RL,
+    I_SX,
+    I_SY,
+    I_T,
+    SIGMA_MIN,
+    SLIP_MAX,
+    TransientModel,
+    WheelConst,
+)
+from pac2002_ros.model.transient.spin import advance_spin, spin_forcing
+
+ZETA_C = 0.5        # damping ratio of the carcass dampers (spec §5.2 proposal) [R]
+M_TYRE_DEFAULT = 9.3  # tyre mass when the file has none (MFeval default) [kg]
+A_MIN = 1e-3        # floor of the half contact length in the body parameters [m] [R]
+C_MIN = 1.0         # floor of the carcass stiffnesses [N/m] [R]
+SIGC_FLOOR = 0.05   # sigma_c >= 0.05·a in full sliding (spec §5.2 guard)
+KAPPA_DEN_MIN = 0.05  # |1 + kappa'| >= 0.05 in xi (spec §5.2 guard)
+TINY = 1e-12
+SLIP_LIN = 0.02     # below this |slip| the slip-force slope is the initial stiffness [R]
+SLOPE_FLOOR = 1e-3  # slope >= 1e-3 x the initial stiffness in the linearisation [R]
+
+
+def _slope(F: float, x: float, K: float) -> float:
+    """Slope used to linearise a slip force F(x) with initial stiffness K > 0 [R].
+
+    The secant F/x: equal to K in the linear range, never below the tangent of a concave
+    Magic Formula curve (so the linearly implicit step stays stable), ~0 in full sliding
+    (so a slip that keeps growing at standstill does not fake a stiff tread).  K itself for
+    |x| <= SLIP_LIN (offsets SHx, SVx would spoil the secant), floored at SLOPE_FLOOR·K.
+    """
+    if -SLIP_LIN <= x <= SLIP_LIN:
+        return K
+    sec = F / x
+    lo = SLOPE_FLOOR * K
+    return K if sec > K else (lo if sec < lo else sec)
+
+
+class BodyParams:
+    """Contact-body parameters at one operating point (spec §5.2 table), SI."""
+
+    __slots__ = ('J', 'cpsi', 'cx', 'cy', 'kpsi', 'kx', 'ky', 'm', 'sigma_c')
+
+    def __init__(self, m, J, cx, cy, cpsi, kx, ky, kpsi, sigma_c) -> None:
+        self.m, self.J, self.cx, self.cy, self.cpsi = m, J, cx, cy, cpsi
+        self.kx, self.ky, self.kpsi, self.sigma_c = kx, ky, kpsi, sigma_c
+
+
+class ContactMass(TransientModel):
+    """Contact-mass transient model (PAC2002 USE_MODE 21-25).
+
+    Parameters
+    ----------
+    params, n_wheels, turn_slip, preset, law
+        See :class:`TransientModel`.
+    damping_ratio : float
+        zeta_c of the carcass dampers k = 2·zeta_c·sqrt(c·m) (default 0.5, spec §5.2).
+    """
+
+    name = 'contact_mass'
+
+    def __init__(self, params, n_wheels: int = 1, turn_slip: bool = False,
+                 preset: str = 'mfeval', *, law=None, damping_ratio: float = ZETA_C) -> None:
+        if not (isinstance(damping_ratio, (int, float)) and 0.0 <= damping_ratio < math.inf):
+            raise ModelInputError(f'damping_ratio must be finite and >= 0, got {damping_ratio!r}')
+        self.damping_ratio = float(damping_ratio)
+        super().__init__(params, n_wheels, turn_slip, preset, law=law)
+
+    def _constants(self, P) -> WheelConst:
+        c = super()._constants(P)
+        used = set(getattr(P, 'defaults_used', ()))
+        c.cx_file = 'LONGITUDINAL_STIFFNESS' not in used
+        c.cy_file = 'LATERAL_STIFFNESS' not in used
+        c.cpsi_file = 'YAW_STIFFNESS' not in used
+        if 'MASS' not in used:
+            c.m_tyre = P.MASS
+        elif 'TIRE_MASS' not in used and getattr(P, 'TIRE_MASS', 0.0) > 0.0:
+            c.m_tyre = P.TIRE_MASS
+        else:
+            c.m_tyre = M_TYRE_DEFAULT
+        c.m_tyre = c.m_tyre if c.m_tyre > 0.0 else M_TYRE_DEFAULT
+        c.Fz0p = P.LFZO * P.FNOMIN                                      # E12
+        c.m_per_a = c.m_tyre * 2.0 / (2.0 * math.pi * c.R0)             # m_c = m_per_a·a
+        c.W2 = P.WIDTH * P.WIDTH
+        return c
+
+    def body(self, c: WheelConst, aux: tuple, Fz: float, kappa_p: float, q: float) -> BodyParams:
+        """Contact-body parameters of wheel constants ``c`` from the law outputs ``aux``.
+
+        Parameters
+        ----------
+        c : WheelConst
+            Wheel constants.
+        aux : tuple
+            Law outputs (Fsx, Fsy, Msz, Kxk, Kya, muy, a, sigma_kappa, sigma_alpha, t, ...).
+        Fz : float
+            Load [N].
+        kappa_p : float
+            Transient longitudinal slip kappa' (spec §1.2 sign).
+        q : float
+            tan of the transient slip angle.
+
+        Returns
+        -------
+        BodyParams
+            Masses, springs, dampers and the tread relaxation length sigma_c.
+        """
+        _, _, _, Kxk, Kya, muy, a, sk, sa = aux[:9]
+        P = c.P
+        a = a if a > A_MIN else A_MIN
+        Kxk, aKya = abs(Kxk), abs(Kya)
+        if c.cx_file or c.cy_file:
+            dfz = (Fz - c.Fz0p) / c.Fz0p                                 # E13
+            Cx_f, Cy_f = carcass_stiffness(P, dfz, c.dpi)               # E119 [P 17, 18]
+        if c.cx_file:
+            cx = Cx_f
+        elif sk >= SIGMA_MIN:
+            cx = Kxk / max(sk - a, 0.5 * sk)                            # §5.2 sk = a + Kxk/cx
+        else:
+            cx = P.LONGITUDINAL_STIFFNESS                               # no sigma_kappa [R]
+        if c.cy_file:
+            cy = Cy_f
+        elif sa >= SIGMA_MIN:
+            cy = aKya / max(sa - a, 0.5 * sa)                           # §5.2 sa = a + |Kya|/cy
+        else:
+            cy = P.LATERAL_STIFFNESS                                    # no sigma_alpha [R]
+        cx = cx if cx > C_MIN else C_MIN
+        cy = cy if cy > C_MIN else C_MIN
+        if c.cpsi_file:
+            cpsi = P.YAW_STIFFNESS
+        else:
+            s = sa - a if sa > a else 0.0
+            cpsi = cy * (a * a * a / 3.0 + a * a * s + a * s * s) / (a + s)  # §5.2 statics [R]
+        cpsi = cpsi if cpsi > C_MIN * a * a else C_MIN * a * a
+        m = c.m_per_a * a                                               # §5.2 arc mass [R]
+        J = m * (4.0 * a * a + c.W2) / 12.0                             # §5.2 patch [R]
+        z2 = 2.0 * self.damping_ratio
+        kx, ky, kpsi = z2 * math.sqrt(cx * m), z2 * math.sqrt(cy * m), z2 * math.sqrt(cpsi * J)
+        den = 3.0 * abs(muy) * Fz
+        theta = aKya / den if den > TINY else 0.0                       # E137 [S 55]
+        ratio = Kxk / aKya if aKya > TINY else 0.0
+        kd = abs(1.0 + kappa_p)
+        kd = kd if kd > KAPPA_DEN_MIN else KAPPA_DEN_MIN
+        xi = math.sqrt(q * q + ratio * ratio * kappa_p * kappa_p) / kd  # E138 [S 56] [R]
+        f = 1.0 - theta * xi
+        sigma_c = a * (f if f > SIGC_FLOOR else SIGC_FLOOR)             # E136 [S 54] + guard
+        return BodyParams(m, J, cx, cy, cpsi, kx, ky, kpsi, sigma_c)
+
+    def _initial_state(self, c: WheelConst):
+        # u, v, beta, Vcx, Vcy, r_c, kappa~, q, phi_M, cached law outputs
+        return (0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, None)
+
+    def _invalidate(self, state):
+        return (*state[:9], None)
+
+    def _evaluate(self, c, Fz, k, q, phiM, sl, u):
+        Vx, _Vy, omega, _r, gamma, _ = u
+        s = -1.0 if Vx < 0.0 else 1.0
+        kappa_p = k * s                                                 # [R] sign of E125
+        alpha_p = math.atan(q)                                          # E139
+        if c.turn_slip:
+            phit = phi = phiM                                           # E144
+        else:
+            phit, phi = sl.phit, None
+        r = self.law.row(c.P, c.M, Fz, kappa_p, alpha_p, gamma, phit, Vx, omega, phi)
+        aux = (r[I_FX], r[I_FY], r[I_MZ], r[I_KXK], r[I_KYA], r[I_MUY], r[I_A], r[I_SX],
+               r[I_SY], r[I_T], r[I_MZPHI], r[I_MZPHI_INF])
+        return r, aux, kappa_p, alpha_p
+
+    def _update(self, c, state, dt, u, sl):
+        Vx, _Vy, omega, yaw_rate, gamma, Fz = u
+        u0, v0, b0, U0, V0, r0, k0, q0, phiM, aux = state
+        if aux is None:
+            aux = self._evaluate(c, Fz, k0, q0, phiM, sl, u)[1]
+        Fsx, Fsy, Msz, Kxk, Kya = aux[:5]
+        t, Mzphi, Mzphi_inf = aux[9:]
+        h = dt
+        w = abs(Vx)
+        s = -1.0 if Vx < 0.0 else 1.0
+        bp = self.body(c, aux, Fz, k0 * s, q0)
+        m, sc = bp.m, bp.sigma_c
+        Vsx, Vsy = sl.Vsx, sl.Vsy
+        # longitudinal (u, Vcx, kappa~): linearly implicit Euler, closed form
+        Cx = _slope(Fsx, k0, abs(Kxk))                                  # dFsx/dkappa~ [R]
+        cx, kx = bp.cx, bp.kx
+        a11 = m + h * kx + h * h * cx
+        b1 = m * U0 + h * (Fsx - Cx * k0 - cx * u0 + (h * cx + kx) * Vsx + m * r0 * V0)
+        dk = sc + h * w
+        U = (b1 + h * Cx * sc * k0 / dk) / (a11 + h * h * Cx / dk)      # E129, E134
+        k = (sc * k0 - h * U) / dk
+        uu = u0 + h * (U - Vsx)                                         # E132
+        # lateral + yaw (v, Vcy, q, beta, r_c)
+        Cy = Kya / (1.0 + q0 * q0)                                      # dFsy/dq, linear in alpha'
+        Cm = -t * Cy                                                    # dMsz/dq ~ -t·dFsy/dq
+        if Vx * Cm < 0.0:
+            Cm = 0.0                                                    # keep only if stiffening
+        cy, ky, cpsi, kpsi, J = bp.cy, bp.ky, bp.cpsi, bp.kpsi, bp.J
+        beta_st = Msz / cpsi                                            # E135 [S 53]
+        l11 = m + h * ky + h * h * cy
+        l13 = -h * Cy
+        lb1 = m * V0 + h * (Fsy - Cy * q0 - cy * v0 + (h * cy + ky) * Vsy - m * r0 * U0)
+        l22 = J + h * kpsi + h * h * cpsi
+        l23 = -h * Cm
+        lb2 = J * r0 + h * (Msz - Cm * q0 - cpsi * b0 + (h * cpsi + kpsi) * yaw_rate)
+        l31, l32, l33 = -h, h * h * Vx, sc + h * w
+        lb3 = sc * q0 - h * Vx * (b0 - h * yaw_rate - beta_st)
+        den = l33 - l31 * l13 / l11 - l32 * l23 / l22
+        q = (lb3 - l31 * lb1 / l11 - l32 * lb2 / l22) / den             # E130, E131, E133
+        V = (lb1 - l13 * q) / l11
+        r = (lb2 - l23 * q) / l22
+        v = v0 + h * (V - Vsy)                                          # E132
+        beta = b0 + h * (r - yaw_rate)
+        k = SLIP_MAX if k > SLIP_MAX else (-SLIP_MAX if k < -SLIP_MAX else k)  # bound [R]
+        q = SLIP_MAX if q > SLIP_MAX else (-SLIP_MAX if q < -SLIP_MAX else q)
+        if c.turn_slip:                                                 # sigma_phi = sigma_c
+            b = spin_forcing(yaw_rate, omega, gamma, eps_gamma(c.P, Fz), Vx)  # E141
+            phiM = advance_spin(phiM, b, w, sc, h, Mzphi, Mzphi_inf, c.VXLOW, c.R0)
+        rr, aux, kappa_p, alpha_p = self._evaluate(c, Fz, k, q, phiM, sl, u)
+        Fx = cx * uu + kx * (U - Vsx)                                   # E140
+        Fy = cy * v + ky * (V - Vsy)
+        Mz = cpsi * beta + kpsi * (r - yaw_rate)
+        state = (uu, v, beta, U, V, r, k, q, phiM, aux)
+        return (Fx, Fy, rr[I_MX], rr[I_MY], Mz, kappa_p, alpha_p, rr[I_RL]), state
