@@ -28,7 +28,7 @@ COLUMNS = ('Fx', 'Fy', 'Fz', 'Mx', 'My', 'Mz', 'kappa', 'alpha', 'gamma', 'phit'
 """Output columns, MFeval order and names (spec §3.16): the public CSV contract."""
 
 SMALL_N = 24        # up to this many rows: plain-float backend (per-call latency)
-CHUNK = 4096        # numpy chunk length (keeps temporaries in cache)
+CHUNK = 8192        # numpy chunk length (keeps temporaries in cache)
 _RE_TOL = 1e-9      # E23 stopping rule
 _RE_MAXIT = 100
 
