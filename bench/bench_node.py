@@ -1,0 +1,192 @@
+"""Benchmark of the tire node: 4 wheels at 1 kHz over real DDS, fed by a publisher.
+
+Starts ``python -m pac2002_ros.node`` in a child process (its own CPU account), feeds it from
+this process (W/twist and W/load of every wheel at ``--feed-hz``) and records the wrenches.
+Prints, over the measuring window (after ``--warmup``):
+
+* achieved step rate: wrenches per second of wheel ``fl`` / rate_hz (the node publishes one
+  wrench per wheel per model step, stamped on the step grid);
+* step-period jitter: p50 / p99 / max of the intervals between the arrivals of consecutive
+  ``fl`` wrenches here (timer jitter plus delivery; a late timer callback shows as a long
+  interval followed by a catch-up burst of short ones);
+* node CPU: user + system time of the child process (/proc/<pid>/stat) / wall time;
+* input -> wrench latency p50 / p99: each load message carries a distinct Fz; the latency is
+  the time from its publication to the arrival of the first wrench with that Fz (it includes
+  the wait for the next step, 0..1/rate_hz).
+
+Targets (issue 4): rate >= 99.5 %, CPU <= 30 % of one core, latency p99 <= 2 ms.
+Not collected by pytest. Example: ``python bench/bench_node.py --duration 10``.
+"""
+
+import argparse
+import os
+from pathlib import Path
+import random
+import subprocess
+import sys
+import time
+
+import numpy as np
+
+WHEELS = ('fl', 'fr', 'rl', 'rr')
+TARGETS = {'rate': 0.995, 'cpu': 30.0, 'latency_p99_ms': 2.0}
+
+
+def _cpu_seconds(pid: int) -> float:
+    """User + system CPU time [s] of process `pid` (Linux /proc)."""
+    fields = Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(description=__doc__.split('\n')[0])
+    p.add_argument('--duration', type=float, default=30.0, help='measuring window [s]')
+    p.add_argument('--warmup', type=float, default=3.0, help='ignored start [s]')
+    p.add_argument('--rate-hz', type=float, default=1000.0, help='node rate_hz')
+    p.add_argument('--feed-hz', type=float, default=1000.0, help='input publish rate [Hz]')
+    p.add_argument('--model', default='contact_mass', help='transient_model')
+    p.add_argument('--tir', default='', help='tir_file (default: the packaged tire)')
+    p.add_argument('--executor', default='events', choices=('events', 'single'))
+    p.add_argument('--slip-decimation', type=int, default=None,
+                   help='node slip_decimation (default: the node default)')
+    return p
+
+
+def _env() -> dict[str, str]:
+    env = dict(os.environ)
+    env.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+    env.setdefault('ROS_DOMAIN_ID', str(random.randint(1, 100)))
+    return env
+
+
+def _start_node(args: argparse.Namespace, env: dict[str, str]) -> subprocess.Popen:
+    cmd = [sys.executable, '-m', 'pac2002_ros.node', '--executor', args.executor,
+           '--ros-args', '--log-level', 'warn',
+           '-p', f'wheels:=[{",".join(WHEELS)}]', '-p', f'rate_hz:={args.rate_hz}',
+           '-p', f'transient_model:={args.model}', '-p', 'input_timeout:=1.0']
+    if args.tir:
+        cmd += ['-p', f'tir_file:={args.tir}']
+    if args.slip_decimation is not None:
+        cmd += ['-p', f'slip_decimation:={args.slip_decimation}']
+    return subprocess.Popen(cmd, env=env)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the benchmark and print the numbers; 0 when every target is met, else 1."""
+    args = _parser().parse_args(argv)
+    env = _env()
+    os.environ.update({k: env[k] for k in ('ROS_AUTOMATIC_DISCOVERY_RANGE', 'ROS_DOMAIN_ID')})
+    # A ROS client by nature (ruff.toml allows ROS only in the package's ROS modules).
+    from geometry_msgs.msg import TwistStamped, WrenchStamped  # noqa: TID251
+    import rclpy  # noqa: TID251
+    from rclpy.experimental import EventsExecutor  # noqa: TID251
+    from rclpy.node import Node  # noqa: TID251
+    from rclpy.qos import qos_profile_sensor_data  # noqa: TID251
+    from std_msgs.msg import Float64  # noqa: TID251
+
+    child = _start_node(args, env)
+    rclpy.init()
+    node = Node('bench_feeder')
+    twist_pubs = [node.create_publisher(TwistStamped, f'{w}/twist', qos_profile_sensor_data)
+                  for w in WHEELS]
+    load_pubs = [node.create_publisher(Float64, f'{w}/load', 10) for w in WHEELS]
+    sent: dict[float, float] = {}      # Fz value -> publish time (wheel fl)
+    stamps: list[int] = []             # wrench stamps of wheel fl [ns]
+    arrivals: list[float] = []         # their arrival times here [s]
+    latency: list[float] = []
+    seen: set[float] = set()
+    state = {'k': 0, 'measure': False}
+    twist = TwistStamped()
+    twist.twist.linear.x, twist.twist.linear.y = 20.0, 0.4
+    twist.twist.angular.y = 20.0 / 0.31
+    load = Float64()
+
+    def feed() -> None:
+        k = state['k'] = state['k'] + 1
+        fz = 4000.0 + 0.001 * (k % 1_000_000)
+        twist.header.stamp = node.get_clock().now().to_msg()
+        for p in twist_pubs:
+            p.publish(twist)
+        load.data = fz
+        t = time.perf_counter()
+        for p in load_pubs:
+            p.publish(load)
+        if state['measure']:
+            sent[fz] = t
+
+    def on_wrench(m: WrenchStamped) -> None:
+        t = time.perf_counter()
+        if not state['measure']:
+            return
+        stamps.append(m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec)
+        arrivals.append(t)
+        fz = m.wrench.force.z
+        if fz in sent and fz not in seen:
+            seen.add(fz)
+            latency.append(t - sent[fz])
+
+    node.create_subscription(WrenchStamped, 'fl/wrench', on_wrench, 100)
+    node.create_timer(1.0 / args.feed_hz, feed)
+    executor = EventsExecutor()
+    executor.add_node(node)
+    try:
+        end = time.monotonic() + 20.0
+        while node.count_subscribers('fl/load') == 0 or node.count_publishers('fl/wrench') == 0:
+            executor.spin_once(timeout_sec=0.05)
+            if time.monotonic() > end or child.poll() is not None:
+                print('bench: the node did not come up', file=sys.stderr)
+                return 2
+        t_end = time.monotonic() + args.warmup
+        while time.monotonic() < t_end:
+            executor.spin_once(timeout_sec=0.05)
+        state['measure'] = True
+        cpu0, wall0 = _cpu_seconds(child.pid), time.monotonic()
+        while time.monotonic() < wall0 + args.duration:
+            executor.spin_once(timeout_sec=0.05)
+        cpu1, wall1 = _cpu_seconds(child.pid), time.monotonic()
+        state['measure'] = False
+    finally:
+        child.terminate()
+        try:
+            child.wait(timeout=5.0)
+        except subprocess.TimeoutExpired:
+            child.kill()   # rclpy may swallow SIGTERM
+            child.wait()
+        executor.shutdown()
+        node.destroy_node()
+        rclpy.try_shutdown()
+    return _report(args, np.array(stamps, dtype=np.int64), np.array(arrivals),
+                   np.array(latency), 100.0 * (cpu1 - cpu0) / (wall1 - wall0))
+
+
+def _report(args: argparse.Namespace, stamps: np.ndarray, arrivals: np.ndarray,
+            latency: np.ndarray, cpu: float) -> int:
+    if stamps.size < 3:
+        print(f'bench: too few wrenches ({stamps.size})', file=sys.stderr)
+        return 2
+    if latency.size == 0:   # no wrench carried a fed load (e.g. a model without Fz output)
+        latency = np.array([np.inf])
+    period = np.diff(arrivals)
+    rate = (stamps.size - 1) / ((stamps[-1] - stamps[0]) * 1e-9)
+    gaps = int(np.count_nonzero(np.diff(stamps) != round(1e9 / args.rate_hz)))
+    frac = rate / args.rate_hz
+    p50, p99, pmax = (np.percentile(period, 50), np.percentile(period, 99), period.max())
+    l50, l99 = np.percentile(latency, 50), np.percentile(latency, 99)
+    print(f'tire node bench: {len(WHEELS)} wheels, rate_hz {args.rate_hz:g}, model '
+          f'{args.model}, executor {args.executor}, feed {args.feed_hz:g} Hz, '
+          f'{args.duration:g} s')
+    print(f'  step rate       {rate:9.2f} Hz  ({100 * frac:.2f} % of {args.rate_hz:g}; '
+          f'target >= {100 * TARGETS["rate"]:.1f} %)')
+    print(f'  step period     p50 {1e3 * p50:.3f} ms  p99 {1e3 * p99:.3f} ms  '
+          f'max {1e3 * pmax:.3f} ms  (arrivals; {gaps} gaps in the stamp grid)')
+    print(f'  node CPU        {cpu:9.1f} %  (target <= {TARGETS["cpu"]:g} %)')
+    print(f'  input->wrench   p50 {1e3 * l50:.3f} ms  p99 {1e3 * l99:.3f} ms  '
+          f'(target p99 <= {TARGETS["latency_p99_ms"]:g} ms; n = {latency.size})')
+    ok = frac >= TARGETS['rate'] and cpu <= TARGETS['cpu'] and \
+        1e3 * l99 <= TARGETS['latency_p99_ms']
+    print('  all targets met' if ok else '  TARGET MISSED')
+    return 0 if ok else 1
+
+
+if __name__ == '__main__':
+    sys.exit(main())

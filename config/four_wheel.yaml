@@ -1,0 +1,32 @@
+# The tire node for a four-wheel car (wheels fl fr rl rr), standard ROS 2 params file:
+#   ros2 run pac2002_ros tire_node --ros-args --params-file <share>/pac2002_ros/config/four_wheel.yaml
+#   python -m pac2002_ros.node --ros-args --params-file config/four_wheel.yaml
+# Topics: fl/twist fl/load fl/camber fl/deflection -> fl/wrench fl/slip, and so on.
+/**:
+  ros__parameters:
+    wheels: [fl, fr, rl, rr]
+    tir_file: ''                    # '' = the packaged tire; or a path to your .tir
+    transient_model: contact_mass
+    turn_slip: false
+    preset: mfeval
+    rate_hz: 1000.0
+    input_timeout: 0.5
+    max_catchup: 0.1
+    output_point: contact
+    slip_decimation: 10
+    fl:
+      mu: 1.0                       # e.g. 0.5 for a wheel on a wet patch (mu-split)
+      frame_id: fl_contact
+      vertical: load
+    fr:
+      mu: 1.0
+      frame_id: fr_contact
+      vertical: load
+    rl:
+      mu: 1.0
+      frame_id: rl_contact
+      vertical: load
+    rr:
+      mu: 1.0
+      frame_id: rr_contact
+      vertical: load
