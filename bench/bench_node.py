@@ -77,12 +77,12 @@ def main(argv: list[str] | None = None) -> int:
     env = _env()
     os.environ.update({k: env[k] for k in ('ROS_AUTOMATIC_DISCOVERY_RANGE', 'ROS_DOMAIN_ID')})
     # A ROS client by nature (ruff.toml allows ROS only in the package's ROS modules).
-    from geometry_msgs.msg import TwistStamped, WrenchStamped  # noqa: TID251
-    import rclpy  # noqa: TID251
-    from rclpy.experimental import EventsExecutor  # noqa: TID251
-    from rclpy.node import Node  # noqa: TID251
-    from rclpy.qos import qos_profile_sensor_data  # noqa: TID251
-    from std_msgs.msg import Float64  # noqa: TID251
+    from geometry_msgs.msg import TwistStamped, WrenchStamped
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+    from rclpy.node import Node
+    from rclpy.qos import qos_profile_sensor_data
+    from std_msgs.msg import Float64
 
     child = _start_node(args, env)
     rclpy.init()

@@ -58,6 +58,31 @@ def _value(node: ast.AST):
     return None
 
 
+def _expr(text: str, **names: ast.AST) -> ast.AST:
+    """Parse ``text`` and substitute the named placeholders by AST nodes."""
+    tree = ast.parse(text, mode='eval').body
+
+    class _Put(ast.NodeTransformer):
+        def visit_Name(self, node):
+            return names.get(node.id, node)
+
+    return _Put().visit(tree)
+
+
+def _inline(f: ast.AST, args: list) -> ast.AST | None:
+    """Inline sgn, sgn⁺ and clamp of spec §0.2 when their argument is a plain name."""
+    if not (isinstance(f, ast.Name) and args and isinstance(args[0], ast.Name)):
+        return None
+    x = args[0]
+    if f.id == '_xp_sgn':
+        return _expr('1.0 if X > 0.0 else (-1.0 if X < 0.0 else 0.0)', X=x)
+    if f.id == '_xp_sgnp':
+        return _expr('-1.0 if X < 0.0 else 1.0', X=x)
+    if f.id == '_xp_clip' and all(_value(a) is not None for a in args[1:]):
+        return _expr('LO if X < LO else (HI if X > HI else X)', X=x, LO=args[1], HI=args[2])
+    return None
+
+
 class _Specialiser(ast.NodeTransformer):
     """Substitute P, M and xp, inline the backend, fold constants (bottom-up)."""
 
@@ -104,6 +129,9 @@ class _Specialiser(ast.NodeTransformer):
             return ast.IfExp(c, a, b)
         if isinstance(f, ast.Name) and f.id == '_xp_abs':
             f.id = 'abs'
+        inlined = _inline(f, node.args)
+        if inlined is not None:
+            return inlined
         if isinstance(f, ast.Name) and f.id.startswith('_xp_') and f.id[4:] in _MATH:
             vals = [_value(a) for a in node.args]
             if vals and all(v is not None for v in vals):

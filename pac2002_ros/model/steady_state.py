@@ -9,6 +9,7 @@ for large N (backend ``NP``); both run the same formula code.
 from __future__ import annotations
 
 import functools
+import operator
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -96,6 +97,7 @@ class Forces(NamedTuple):
 
 
 _FORCE_IDX = (0, 1, 5, 3, 4, 29, 25, 16, 17, 30, 26, 27, 12, 19, 21, 15, 31, 32)
+_pick_forces = operator.itemgetter(*_FORCE_IDX)
 
 
 def _omega_estimate(xp, P, pre, vector: bool):
@@ -415,6 +417,9 @@ def forces_row(P, M: Mode, Fz: float, kappa: float, alpha: float, gamma: float, 
 
     For per-wheel loops in the transient models (no array overhead).  Inputs must be finite.
     """
-    r = _row(_kernel(P, M), P, M, Fz, kappa, alpha, gamma, phit, Vx, P.INFLPRES, omega, phi)
-    # x - x == 0 is False only for NaN/Inf: the documented last-resort clamp of _sanitize
-    return tuple(v if v - v == 0.0 else 0.0 for v in (r[i] for i in _FORCE_IDX))
+    vals = _pick_forces(_row(_kernel(P, M), P, M, Fz, kappa, alpha, gamma, phit, Vx,
+                             P.INFLPRES, omega, phi))
+    s = sum(vals)
+    if s - s == 0.0:                     # all finite (x - x == 0 is False only for NaN/Inf)
+        return vals
+    return tuple(v if v - v == 0.0 else 0.0 for v in vals)  # last-resort clamp of _sanitize
