@@ -175,7 +175,11 @@ def slip_sweep_180(model, P, dt: float, speed: float = 10.0,
 def mu_step(model, P, dt: float, slip_angle: float = math.radians(6.0), speed: float = 20.0,
             t_step: float = 0.5, duration: float = 2.0,
             factor: float = 0.5) -> tuple[_Recorder, dict]:
-    """T4: constant slip angle, LMUY and LMUX stepped to ``factor`` times their value at t0."""
+    """T4: constant slip angle, LMUY and LMUX stepped to ``factor`` times their value at t0.
+
+    The step is one ``set_params`` (one new parameter object): the transient models then roll
+    from the old onto the new law over their relaxation length (transition.py).
+    """
     rec = _Recorder(SCENARIO_COLUMNS['mu_step'])
     Fz = P.FNOMIN
     Re = _free_rolling_radius(P, Fz, speed)

@@ -2,18 +2,20 @@
 
 Deviations from the letter of spec §6, each measured and explained where it is tested:
 
-* T1 (a), (b): the offset left by the start-up transient decays by a factor of about 0.06
-  (pac2002_235_60R16) to 0.6 (HMMWV) per cycle with the E141-E142 reconstruction, so the loop is
-  periodic to 1 % only from cycle 3 (pac2002) or 8 (HMMWV) on; the criteria are checked on
-  the last cycles of an 8-cycle run.
+* T1 (a), (b): E141-E142 carry the offset left by the start-up transient through each turning
+  point multiplied by the saturation factor 1 - (Mz/Mzphi_inf)^2 there, so the loop-to-loop
+  change shrinks by (1 - r^2)^2 per cycle, r = max|Mz|/Mzphi_inf (0.06 for pac2002_235_60R16,
+  0.04 for suv/mf_185, 0.60 for the HMMWV, whose loop reaches only r = 0.48); cycle 2 -> 3
+  still changes by 2.1 / 1.3 / 1.3 / 1.4 % (pac2002 / HMMWV / suv / mf_185).  The criteria
+  are checked on the last cycles of an 8-cycle run, and the decay law itself is tested.
 * T3 (a), (b): a relaxation model lags a sweep; near 0° and 180° (x > 75°) the lag gives a
   hysteresis of ~2·sigma·(dalpha/ds)·dF/dalpha, inherent to the model (2.1 % of max|Mz| at
   x = 80° for the HMMWV contact mass), so symmetry is checked for |x| <= 75°.  The stretched
-  string's Mz also lags near 90° (xfail, measured values there); the contact mass needs
-  combined-slip weights G >= 0 (see ``_gxa_negative``).
-* T4 (b), (c): E123-E127 relax the slips, not the forces, so the stretched string follows a
-  step of LMUY at once; the contact mass, saturated after the step, unloads its carcass at
-  the body time scale.  Both are marked xfail with the measured values.
+  string's Mz also lags near 90°, where sigma_alpha per metre rolled means a long lag in
+  alpha_g (xfail with the measured values; the asymmetry is shown to be E123's own); the
+  contact mass needs combined-slip weights G >= 0 (see ``_gxa_negative``).
+* T4 (b): sigma_eff of the contact mass contains sigma_c, which falls with the friction step;
+  the bounds use its extremes 0.05·a and a.
 * T5 (b): at kappa_m = -0.15 the slope dFx/dkappa is within 0.1-10 % of zero for the shared
   tyres (the peak), so the phase of Fx there is ill defined; the lag is measured on the
   transient slip kappa' (equal to the lag of Fx behind the quasi-static force where F is
@@ -35,6 +37,7 @@ from pac2002_ros import cli, scenarios
 from pac2002_ros.model.modes import Mode
 from pac2002_ros.model.params import read_tir
 from pac2002_ros.model.steady_state import forces
+from pac2002_ros.model.transient import make_model
 
 TIR = Path(__file__).resolve().parent / 'data' / 'tir'
 TIRES = ('pac2002_235_60R16', 'HMMWV_Pac02Tire')
@@ -101,6 +104,30 @@ def test_t1_parking(tire_name):
     assert np.sum(last * np.diff(steer[-n - 1:])) < 0.0
 
 
+@pytest.mark.parametrize('model', ['contact_mass', 'stretched_string'])
+@pytest.mark.parametrize('tire_name', TIRES)
+def test_t1_parking_loop_memory_is_that_of_e142(tire_name, model):
+    """Why T1 (a) holds only from a tyre-dependent cycle on: at standstill E141 integrates
+    the steer angle and E142 saturates it only while loading, with the factor
+    g = 1 - (Mzphi/Mzphi_inf)^2.  An offset of the loop (the start-up transient) is carried
+    through each turning point multiplied by g there: the loop-to-loop change shrinks by
+    (1 - r^2)^2 per cycle, r = max|Mz|/Mzphi_inf of the periodic loop (0.06 for pac2002, r =
+    0.87; 0.60 for the HMMWV, whose loop reaches only r = 0.48 at 20 deg of steer)."""
+    P = tire(tire_name)
+    cycles = 8
+    Mz = result('parking', model, tire_name, cycles=cycles).data['Mz']
+    n = len(Mz) // cycles
+    mx = np.abs(Mz).max()
+    change = np.array([np.abs(Mz[(k + 1) * n:(k + 2) * n] - Mz[k * n:(k + 1) * n]).max()
+                       for k in range(cycles - 1)]) / mx
+    inf = ss(P, True)(P.FNOMIN, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0).Mzphi_inf[0]
+    r = np.abs(Mz[-n:]).max() / inf
+    use = change[1:] > 1e-7                                          # above round-off
+    ratio = change[2:][use[1:]] / change[1:-1][use[1:]]
+    assert ratio.size >= 2
+    np.testing.assert_allclose(ratio, (1.0 - r * r) ** 2, rtol=0.08)
+
+
 @pytest.mark.parametrize('model', ['stretched_string', 'steady_state'])
 def test_t1_parking_other_models_bounded(model):
     r = result('parking', model, 'pac2002_235_60R16')
@@ -158,13 +185,50 @@ def test_t3_slip_sweep(model, tire_name):
     _t3_checks(result('slip_sweep_180', model, tire_name), mz=model == 'steady_state')
 
 
-@pytest.mark.xfail(reason='spec §6 T3 (b) with the stretched string: E123 relaxes '
-                          "v1 = sigma·tan(alpha'), which lags the sweep strongly where tan(alpha) "
-                          'is large and |Vx| small (alpha_g 70-110°): Mz asymmetry 6.5 % '
-                          '(pac2002, 4.6 N m of 72) and 6.1 % (HMMWV) of max|Mz|', strict=False)
+@pytest.mark.xfail(reason='spec §6 T3 (b) with the stretched string is not met by E123-E127 '
+                          'themselves: sigma_alpha relaxes per metre rolled (|Vx|), and near 90° '
+                          "the wheel rolls little while alpha_g turns, so alpha' lags by "
+                          '~sigma·dalpha/ds (at alpha_g = 79.5°: 77.4° rising, 83.7° falling, '
+                          'pac2002). Mz asymmetry 6.5 % (pac2002, at x = 10.5°) and 6.9 % (HMMWV, '
+                          'x = 7.5°) of max|Mz|; dt-independent, equal to an exact (LSODA) '
+                          'integration of E123, and shrinking as (sweep rate)^0.5: 3.3 % at 80 s, '
+                          '1.7 % at 320 s (pac2002)', strict=True)
 @pytest.mark.parametrize('tire_name', TIRES)
 def test_t3_slip_sweep_stretched_string_mz_symmetry(tire_name):
     _t3_checks(result('slip_sweep_180', 'stretched_string', tire_name))
+
+
+@pytest.mark.parametrize('tire_name', TIRES)
+def test_t3_stretched_string_asymmetry_is_that_of_e123(tire_name):
+    """The stretched string's Mz asymmetry in T3 is E123-E127's, not the discretisation's or
+    the sign handling's: an independent, tight integration of E123 (sigma_alpha at FNOMIN,
+    |Vx| through the sign change) gives the same alpha' and, through the law, the same Mz."""
+    solve_ivp = pytest.importorskip('scipy.integrate').solve_ivp
+    P = tire(tire_name)
+    r = result('slip_sweep_180', 'stretched_string', tire_name)
+    d = r.data
+    V, T = r.info['speed'], r.info['duration']
+    sa = ss(P)(P.FNOMIN, 0.0, 0.0, 0.0, 0.0, V, None).sigmay[0]
+
+    def rhs(t, y):                                                    # E123 [S 38]
+        ag = math.pi * t / T
+        return [V * math.sin(ag) - abs(V * math.cos(ag)) * y[0] / sa]
+
+    sol = solve_ivp(rhs, (0.0, T), [0.0], t_eval=d['t'], method='LSODA', rtol=1e-10,
+                    atol=1e-12)
+    alpha_t = np.arctan(sol.y[0] / sa)                                # E126 [S 41]
+    assert np.abs(alpha_t - d['alpha_t']).max() < math.radians(0.02)
+    Mz = ss(P)(P.FNOMIN, d['kappa_t'], alpha_t, 0.0, 0.0, d['Vx'], d['omega']).Mz  # E127
+    mMz = np.abs(d['Mz']).max()
+    assert np.abs(Mz - d['Mz']).max() < 0.005 * mMz
+    x = np.radians(np.linspace(0.0, 75.0, 801))
+    ag = d['slip_angle']
+
+    def asym(y):
+        return np.abs(np.interp(math.pi / 2 - x, ag, y) + np.interp(math.pi / 2 + x, ag, y))
+
+    assert asym(Mz).max() > 0.04 * mMz                                # genuinely asymmetric
+    assert asym(d['Mz']).max() == pytest.approx(asym(Mz).max(), rel=0.02)
 
 
 @pytest.mark.parametrize('tire_name', TIRES)
@@ -218,18 +282,37 @@ def test_t4_mu_step_contact_mass_is_not_a_jump(tire_name):
     assert a < sa
 
 
-@pytest.mark.xfail(reason='spec §6 T4 (b) lower bound and (c): the stretched string relaxes '
-                          'slips, so Fy follows LMUY at once (travel90 = 1 step); the saturated '
-                          'contact mass unloads at the body time scale (pac2002: travel90 '
-                          '0.14 m < 0.5·sigma_alpha = 0.30 m, overshoot 48 %)', strict=False)
+def _sigma_eff(P, model, d):
+    """(lower, upper) estimate of spec §6 T4's sigma_eff at the test's operating point.
+
+    Stretched string: sigma_alpha.  Contact mass: sigma_c + |Kya|/c_y with the contact-body
+    c_y of spec §5.2 and sigma_c = a·(1 - theta·xi) somewhere in [0.05·a, a] (it falls with
+    the friction step), so the bounds take its extremes."""
+    f = ss(P)(P.FNOMIN, 0.0, d['alpha'][0], 0.0, 0.0, d['Vx'][0], d['omega'][0])
+    sa, a = f.sigmay[0], f.a[0]
+    if model == 'stretched_string':
+        return sa, sa
+    m = make_model('contact_mass', P)
+    aux = tuple(float(getattr(f, k)[0]) for k in ('Fx', 'Fy', 'Mz', 'Kxk', 'Kya', 'muy', 'a',
+                                                  'sigmax', 'sigmay', 't'))
+    cy = m.body(m._const[0], aux, P.FNOMIN, 0.0, math.tan(d['alpha'][0])).cy
+    carcass = abs(f.Kya[0]) / cy
+    return 0.05 * a + carcass, a + carcass
+
+
+@pytest.mark.parametrize('tire_name', TIRES)
 @pytest.mark.parametrize('model', ['contact_mass', 'stretched_string'])
-def test_t4_mu_step_progressive_spec(model):
-    P = tire('pac2002_235_60R16')
-    r = result('mu_step', model, 'pac2002_235_60R16')
+def test_t4_mu_step_progressive_spec(model, tire_name):
+    """Spec §6 T4 (b), (c): the patch rolls onto the new surface; the law seen by the model
+    relaxes over its relaxation length (transition.py), so Fy changes progressively."""
+    P = tire(tire_name)
+    r = result('mu_step', model, tire_name)
     _want, _Fy, frac, travel, d = _t4(r, P)
-    sa = ss(P)(P.FNOMIN, 0.0, d['alpha'][0], 0.0, 0.0, 20.0, 60.0).sigmay[0]
-    assert 0.5 * sa <= travel <= 5.0 * sa
-    assert frac.max() <= 1.05
+    lo, hi = _sigma_eff(P, model, d)
+    assert frac[0] < 0.1                                              # (b) not a jump
+    assert 0.5 * hi <= travel <= 5.0 * lo                             # (b) progressive
+    assert frac.max() <= 1.05                                         # (c) overshoot
+    assert frac.min() >= -0.05                                        # no undershoot either
 
 
 # -- T5 dynamic brake cycle ---------------------------------------------------------------

@@ -11,7 +11,9 @@ advanced over ``dt`` with the inputs held (zero-order hold), the steady-state la
 the new transient slips.  Coefficients that depend on the law's outputs (relaxation lengths,
 stiffnesses, contact length, slip-force slopes) are taken from the previous evaluation of the
 same wheel (one step lag, exact at constant inputs); a wheel without one (first step, after a
-reset or a parameter swap) is evaluated once more before its update.
+reset) is evaluated once more before its update.  A parameter swap on a transient model
+starts a road-condition transition (transition.py): the previous and the new law are blended
+with a weight that relaxes over the model's relaxation length, states kept.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ from pac2002_ros.model.common import rolling_radius
 from pac2002_ros.model.kinematics import Slips, eps_gamma, wheel_slips
 from pac2002_ros.model.modes import Mode
 from pac2002_ros.model.steady_state import Forces, forces_row
+from pac2002_ros.model.transient.transition import Transition
 
 Array = npt.NDArray[np.float64]
 
@@ -107,6 +110,7 @@ class WheelConst:
         self.dpi = (P.INFLPRES - P.NOMPRES) / P.NOMPRES                 # E14 [B 4.E2b]
         self.VXLOW = P.VXLOW if P.VXLOW > 0.0 else 1.0                 # denominator guard [R]
         self.R0 = P.UNLOADED_RADIUS
+        self.transition: Transition | None = None    # blend from the previous parameters
 
 
 class TransientModel:
@@ -128,6 +132,7 @@ class TransientModel:
     """
 
     name = 'base'
+    road_transition = True   # set_params blends the laws over the relaxation length (T4)
 
     def __init__(self, params, n_wheels: int = 1, turn_slip: bool = False,
                  preset: str = 'mfeval', *, law: TireLaw | None = None) -> None:
@@ -193,13 +198,26 @@ class TransientModel:
         return TireForces(*np.array(rows, dtype=float).T)
 
     def set_params(self, i: int, params) -> None:
-        """Swap the parameters of wheel ``i`` (e.g. live scaling factors); states are kept."""
+        """Swap the parameters of wheel ``i`` (e.g. live scaling factors); states are kept.
+
+        On the transient models the wheel then rolls from the previous onto the new law over
+        its relaxation length (``transition.py``, spec §6 T4); steady state is the new law's.
+        """
         if isinstance(i, bool) or not isinstance(i, int) or not 0 <= i < self._n:
             raise ModelInputError(f'wheel index must be in 0..{self._n - 1}, got {i!r}')
         if not hasattr(params, 'FNOMIN'):
             raise ModelInputError(f'set_params needs a TireParams, got {type(params).__name__}')
-        self._const[i] = self._constants(params)
-        self._state[i] = self._invalidate(self._state[i])
+        old = self._const[i]
+        new = self._constants(params)
+        if self.road_transition and params is not old.P and params != old.P:
+            tr = old.transition
+            prev = tr.old if tr is not None and tr.ry > 0.5 else old    # the dominant law [R]
+            prev.transition = None
+            new.transition = Transition(prev)
+            self._const[i] = new            # cached law outputs stay valid (weight 1 = old)
+        else:
+            self._const[i] = new
+            self._state[i] = self._invalidate(self._state[i])
 
     def reset(self, mask=None) -> None:
         """Zero the states of the wheels selected by ``mask`` ((N,) bool; None = all)."""
@@ -210,6 +228,7 @@ class TransientModel:
             raise ModelInputError(f'mask must be broadcastable to ({self._n},)') from None
         for i, s in enumerate(sel):
             if s:
+                self._const[i].transition = None
                 self._state[i] = self._initial_state(self._const[i])
 
     # -- per-wheel machinery ----------------------------------------------------------------
@@ -253,6 +272,7 @@ class TransientModel:
         Vx, Vy, omega, yaw_rate, gamma, Fz = u
         P = c.P
         if Fz <= 0.0:                                                   # airborne (§5.2 reset)
+            c.transition = None                                         # lands on the new road
             Re, R_om = self.law.radius(P, 0.0, omega, c.dpi)
             sl = wheel_slips(backend.PY, Vx, Vy, omega, yaw_rate, gamma, Re, 0.0, c.VXLOW)
             return ((0.0, 0.0, 0.0, 0.0, 0.0, 0.0, sl.kappa, sl.alpha, sl.phit, 0.0, 0.0, Re,
@@ -268,9 +288,30 @@ class TransientModel:
             ok = False
         if not ok:
             # last resort, never reached with physical inputs: drop the state, zero output [R]
+            c.transition = None
             return ((0.0, 0.0, Fz, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c.R0, c.R0),
                     self._initial_state(c))
         return (Fx, Fy, Fz, Mx, My, Mz, sl.kappa, sl.alpha, sl.phit, kt, at, Re, Rl), state
+
+    def _row(self, c: WheelConst, Fz: float, kappa: float, alpha: float, gamma: float,
+             phit: float, Vx: float, omega: float, phi: float | None) -> tuple:
+        """Evaluate the law for wheel constants ``c`` (Forces fields), blended in a transition."""
+        r = self.law.row(c.P, c.M, Fz, kappa, alpha, gamma, phit, Vx, omega, phi)
+        tr = c.transition
+        if tr is None:
+            return r
+        o = tr.old
+        return tr.blend(self.law.row(o.P, o.M, Fz, kappa, alpha, gamma, phit, Vx, omega, phi),
+                        r)
+
+    @staticmethod
+    def _advance_transition(c: WheelConst, dt: float, Vx: float, Lx: float, Ly: float) -> None:
+        """Relax the transition weights of ``c`` over one step (travel max(|Vx|, VXLOW)·dt)."""
+        tr = c.transition
+        if tr is not None:
+            w = abs(Vx)
+            if not tr.advance((w if w > c.VXLOW else c.VXLOW) * dt, Lx, Ly):
+                c.transition = None                                     # exactly the new law
 
     # -- subclass interface -----------------------------------------------------------------
     def _initial_state(self, c: WheelConst) -> Any:

@@ -25,8 +25,15 @@ Integration (stiff, body modes ~100-300 Hz): linearly implicit (Rosenbrock-) Eul
 on the subsystems (u, Vcx, kappa~) and (v, Vcy, q, beta, r_c), each solved in closed form.
 The slip forces are linearised about the previous evaluation with secant slopes (the slope
 of the chord from the origin, which for a concave Magic Formula curve lies between the tangent
-and the initial stiffness Kxk, |Kya|; see ``_slope``), dMsz/dq = -t·dFsy/dq (kept only where
-it stiffens yaw); the Coriolis terms are explicit.
+and the initial stiffness Kxk, |Kya|/(1 + q²); see ``_slope``), dMsz/dq = -t·dFsy/dq (kept
+only where it stiffens yaw); the Coriolis terms are explicit.  The lateral slope was the
+initial stiffness |Kya|/(1 + q²) before; in saturation (dFsy/dq ~ 0, sigma_c/|Vx| << dt) that
+Jacobian error damped the body artificially at 1 ms: after a step of LMUY at 6 deg, 20 m/s the
+travel to 90 % was 0.14 m against 0.040 m in the dt -> 0 limit; with the secant 0.080 m.
+The 38 % overshoot of that step response (dt -> 0) is the model's own: in full sliding the
+slip force does not damp the body, and the transmitted force c_y·v + k_y·dv/dt of a body with
+zeta_c = 0.5 overshoots a step; a live friction change therefore goes through the road
+transition of ``transition.py`` (spec §6 T4).
 The fixed point is the exact steady state: Vcx = Vsx, Vcy = Vsy, beta = beta_st, so
 kappa' = -Vsx/Vx, tan alpha' = Vsy/|Vx| and the wheel forces equal the law's forces.
 
@@ -227,7 +234,10 @@ class ContactMass(TransientModel):
             phit = phi = phiM                                           # E144
         else:
             phit, phi = sl.phit, None
-        r = self.law.row(c.P, c.M, Fz, kappa_p, alpha_p, gamma, phit, Vx, omega, phi)
+        if c.transition is None:
+            r = self.law.row(c.P, c.M, Fz, kappa_p, alpha_p, gamma, phit, Vx, omega, phi)
+        else:                                                           # road change [R]
+            r = self._row(c, Fz, kappa_p, alpha_p, gamma, phit, Vx, omega, phi)
         aux = (r[I_FX], r[I_FY], r[I_MZ], r[I_KXK], r[I_KYA], r[I_MUY], r[I_A], r[I_SX],
                r[I_SY], r[I_T], r[I_MZPHI], r[I_MZPHI_INF])
         return r, aux, kappa_p, alpha_p
@@ -255,7 +265,14 @@ class ContactMass(TransientModel):
         k = (sc * k0 - h * U) / dk
         uu = u0 + h * (U - Vsx)                                         # E132
         # lateral + yaw (v, Vcy, q, beta, r_c)
-        Cy = Kya / (1.0 + q0 * q0)                                      # dFsy/dq, linear in alpha'
+        Cy = Kya / (1.0 + q0 * q0)                     # dFsy/dq: at most the linear-in-alpha'
+        if not -SLIP_LIN <= q0 <= SLIP_LIN:            # slope, the secant Fsy/q [R] (_slope)
+            sec = Fsy / q0
+            lo = SLOPE_FLOOR * Cy
+            if Cy < 0.0:                                                # Kya < 0 in ISO
+                Cy = Cy if sec < Cy else (lo if sec > lo else sec)
+            else:
+                Cy = Cy if sec > Cy else (lo if sec < lo else sec)
         Cm = -t * Cy                                                    # dMsz/dq ~ -t·dFsy/dq
         if Vx * Cm < 0.0:
             Cm = 0.0                                                    # keep only if stiffening
@@ -280,6 +297,8 @@ class ContactMass(TransientModel):
         if c.turn_slip:                                                 # sigma_phi = sigma_c
             b = spin_forcing(yaw_rate, omega, gamma, eps_gamma(c.P, Fz), Vx)  # E141
             phiM = advance_spin(phiM, b, w, sc, h, Mzphi, Mzphi_inf, c.VXLOW, c.R0)
+        if c.transition is not None:        # road change: tread + carcass length [R] §6 T4
+            self._advance_transition(c, h, Vx, sc + abs(Kxk) / cx, sc + abs(Kya) / cy)
         rr, aux, kappa_p, alpha_p = self._evaluate(c, Fz, k, q, phiM, sl, u)
         Fx = cx * uu + kx * (U - Vsx)                                   # E140
         Fy = cy * v + ky * (V - Vsy)

@@ -25,6 +25,7 @@ class SteadyState(TransientModel):
     """Magic Formula evaluated at the (guarded) kinematic slips of each step; stateless."""
 
     name = 'steady_state'
+    road_transition = False    # no states: a parameter swap acts at once
 
     def _update(self, c, state, dt, u, sl):
         Vx, _Vy, omega, _r, gamma, Fz = u

@@ -17,6 +17,10 @@ relaxation length below SIGMA_MIN = 1e-4 m (Fz -> 0, or a file without relaxatio
 PTX1 = PTY1 = 0) means no lag: the slip is the steady-state model's kinematic slip and the state
 is held at 0 [R] (spec §5.1 freezes the state instead, which would leave such a tyre without
 Fx/Fy forever).  Optional low-speed damping (E128, DAMP_VLOW), off by default.
+
+A live parameter swap (``set_params``, e.g. a step of LMUY) is felt over the relaxation
+lengths sigma_kappa, sigma_alpha (transition.py): E123-E127 relax the slips, and the string,
+which lumps carcass and tread into sigma, relaxes a change of the road the same way [R].
 """
 
 from __future__ import annotations
@@ -73,9 +77,9 @@ class StretchedString(TransientModel):
     def _update(self, c, state, dt, u, sl):
         Vx, _Vy, omega, yaw_rate, gamma, Fz = u
         u1, v1, phiM, aux = state
-        law, P, M = self.law, c.P, c.M
+        P = c.P
         if aux is None:          # no previous evaluation: sigma at this load, zero slip
-            r = law.row(P, M, Fz, 0.0, 0.0, gamma, phiM, Vx, omega, phiM)
+            r = self._row(c, Fz, 0.0, 0.0, gamma, phiM, Vx, omega, phiM)
             aux = (r[I_SX], r[I_SY], r[I_MZPHI], r[I_MZPHI_INF])
         sk, sa, Mzphi, Mzphi_inf = aux
         w = abs(Vx)
@@ -106,7 +110,11 @@ class StretchedString(TransientModel):
             phit = phi = phiM                                           # E144
         else:
             phit, phi = sl.phit, None
-        r = law.row(P, M, Fz, kappa_t, alpha_t, gamma, phit, Vx, omega, phi)  # E127 [S 42-44]
+        if c.transition is None:
+            r = self.law.row(P, c.M, Fz, kappa_t, alpha_t, gamma, phit, Vx, omega, phi)  # E127
+        else:                                                           # road change [R]
+            self._advance_transition(c, dt, Vx, sk, sa)
+            r = self._row(c, Fz, kappa_t, alpha_t, gamma, phit, Vx, omega, phi)  # E127
         Fx, Fy = r[I_FX], r[I_FY]
         if self.low_speed_damping and w < c.VXLOW:
             wv = low_speed_weight(w, c.VXLOW) * P.DAMP_VLOW
