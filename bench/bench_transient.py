@@ -62,8 +62,9 @@ def main() -> None:
     params = read_tir(args.tir)
     wheel = wheel_inputs(params)
     print(f'tyre: {args.tir}; 4 wheels; median of {args.steps} steps')
-    row = forces_row(params, Mode.transient(True), params.FNOMIN, -0.05, 0.05, 0.0, 0.01, 20.0,
-                     60.0, 0.01)
+    for _ in range(10):     # warm up: the per-tyre kernel is compiled after a few calls
+        row = forces_row(params, Mode.transient(True), params.FNOMIN, -0.05, 0.05, 0.0, 0.01,
+                         20.0, 60.0, 0.01)
     t0 = time.perf_counter()
     for _ in range(args.steps):
         forces_row(params, Mode.transient(True), params.FNOMIN, -0.05, 0.05, 0.0, 0.01, 20.0,

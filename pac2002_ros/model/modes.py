@@ -7,6 +7,7 @@ flags decided inside physics).  Spec §3.1 (useMode), §2.5 (file USE_MODE), §4
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+import functools
 
 from pac2002_ros.errors import ModelInputError
 
@@ -64,6 +65,13 @@ class Mode:
             return code
         if isinstance(code, bool) or not isinstance(code, int) or not 100 <= code <= 999:
             raise ModelInputError(f'useMode must be a three-digit integer HTU, got {code!r}')
+        if not isinstance(preset, str):
+            raise ModelInputError(f'preset must be one of {PRESETS}, got {preset!r}')
+        return cls._from_digits(code, preset)
+
+    @classmethod
+    @functools.cache
+    def _from_digits(cls, code: int, preset: str) -> Mode:
         h, t, u = code // 100, (code // 10) % 10, code % 10
         for name, digit in (('hundreds (limits)', h), ('tens (alpha_star)', t),
                             ('units (turn slip)', u)):
@@ -77,7 +85,15 @@ class Mode:
 
     @classmethod
     def transient(cls, turn_slip: bool = False, preset: str = 'mfeval') -> Mode:
-        """Mode used by the transient models (spec §5 intro, §4 #19 ``low_speed = transient``).
+        """Mode used by the transient models (spec §5 intro, §4 #19); see ``_transient``."""
+        if not isinstance(preset, str):
+            raise ModelInputError(f'preset must be one of {PRESETS}, got {preset!r}')
+        return cls._transient(bool(turn_slip), preset)
+
+    @classmethod
+    @functools.cache
+    def _transient(cls, turn_slip: bool, preset: str) -> Mode:
+        """Build the transient mode (spec §5 intro, §4 #19 ``low_speed = transient``).
 
         No input saturation and no MFeval low-speed slip scaling (the transient states handle
         standstill); offsets SHx, SVx, SHy, SVy, SVyk still fade below VXLOW so that a tyre at
