@@ -19,27 +19,14 @@ import time
 import numpy as np
 
 from pac2002_ros.fit import fit, generate
+from pac2002_ros.fit.generic import dimensions_template
 from pac2002_ros.fit.residuals import widen_ranges
-from pac2002_ros.model.params import parse_tir, read_tir
+from pac2002_ros.model.params import read_tir
 from pac2002_ros.model.steady_state import evaluate
 
 TIR = Path(__file__).resolve().parents[1] / 'test' / 'data' / 'tir'
 TARGET_S = 60.0
 CHANNELS = ('Fx', 'Fy', 'Mz')
-
-
-def dimensions_template(p):
-    """Return a template with only the size, FNOMIN and LONGVL of `p` (other: defaults)."""
-    return parse_tir(f"""[MODEL]
-PROPERTY_FILE_FORMAT = 'PAC2002'
-FITTYP = 6
-LONGVL = {p.LONGVL!r}
-[DIMENSION]
-UNLOADED_RADIUS = {p.UNLOADED_RADIUS!r}
-WIDTH = {p.WIDTH!r}
-[VERTICAL]
-FNOMIN = {p.FNOMIN!r}
-""", '<dimensions template>')
 
 
 def run(name: str, seed: int) -> float:

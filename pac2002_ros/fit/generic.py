@@ -24,7 +24,10 @@ Reasoning behind the numbers (ISO-W signs):
 """
 
 import dataclasses
+import logging
 from typing import Any
+
+from pac2002_ros.model.params import parse_tir
 
 TRUCK_FNOMIN = 8000.0   # templates with FNOMIN >= this [N] start from the truck set [R]
 
@@ -109,3 +112,32 @@ def generic_start(template: Any, kind: str = 'auto') -> Any:
         The generic start.
     """
     return dataclasses.replace(template, **generic_values(template, kind))
+
+
+def dimensions_template(params: Any) -> Any:
+    """Return a template with only the size, FNOMIN and LONGVL of ``params``.
+
+    What one knows of a tyre before measuring it; every coefficient is a reader default, so a
+    fit from it with ``start='generic'`` uses nothing else of ``params``.
+
+    Parameters
+    ----------
+    params : TireParams
+        The tyre whose UNLOADED_RADIUS, WIDTH, FNOMIN and LONGVL are kept.
+
+    Returns
+    -------
+    TireParams
+        The template (the reader's default warnings are not logged).
+    """
+    text = (f"[MODEL]\nPROPERTY_FILE_FORMAT = 'PAC2002'\nFITTYP = 6\n"
+            f'LONGVL = {params.LONGVL!r}\n[DIMENSION]\n'
+            f'UNLOADED_RADIUS = {params.UNLOADED_RADIUS!r}\nWIDTH = {params.WIDTH!r}\n'
+            f'[VERTICAL]\nFNOMIN = {params.FNOMIN!r}\n')
+    reader = logging.getLogger('pac2002_ros.model.params')
+    level = reader.level
+    reader.setLevel(logging.ERROR)
+    try:
+        return parse_tir(text, '<dimensions template>')
+    finally:
+        reader.setLevel(level)

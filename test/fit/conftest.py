@@ -5,7 +5,8 @@ from pathlib import Path
 
 import pytest
 
-from pac2002_ros.model.params import parse_tir, read_tir
+from pac2002_ros.fit.generic import dimensions_template
+from pac2002_ros.model.params import read_tir
 
 TIR_DIR = Path(__file__).resolve().parents[1] / 'data' / 'tir'
 _READER = logging.getLogger('pac2002_ros.model.params')
@@ -19,29 +20,6 @@ def _tire(name: str):
         _READER.setLevel(logging.NOTSET)
 
 
-def _dimensions_template(p):
-    """A template holding only what one knows of a tire before measuring it.
-
-    Size, nominal load and measurement speed; every coefficient is a reader default, so a fit
-    from it with start='generic' uses nothing of the tire that made the data.
-    """
-    text = f"""[MODEL]
-PROPERTY_FILE_FORMAT = 'PAC2002'
-FITTYP = 6
-LONGVL = {p.LONGVL!r}
-[DIMENSION]
-UNLOADED_RADIUS = {p.UNLOADED_RADIUS!r}
-WIDTH = {p.WIDTH!r}
-[VERTICAL]
-FNOMIN = {p.FNOMIN!r}
-"""
-    _READER.setLevel(logging.ERROR)
-    try:
-        return parse_tir(text, '<dimensions template>')
-    finally:
-        _READER.setLevel(logging.NOTSET)
-
-
 @pytest.fixture(scope='session')
 def load_tire():
     """Function name -> TireParams of test/data/tir/<name>.tir."""
@@ -51,4 +29,4 @@ def load_tire():
 @pytest.fixture(scope='session')
 def dims_template():
     """Function TireParams -> a template with only its size, FNOMIN and LONGVL."""
-    return _dimensions_template
+    return dimensions_template
