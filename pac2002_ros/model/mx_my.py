@@ -5,10 +5,7 @@ from __future__ import annotations
 
 def _low_load(xp, Fz, FZMIN, power):
     """Low-load reduction Fz·(Fz/FZMIN)^power below FZMIN (E104, E106) [E]; off if FZMIN <= 0."""
-    if FZMIN <= 0.0:
-        return Fz
-    r = Fz / FZMIN
-    return xp.where(Fz < FZMIN, Fz * r ** power, Fz)
+    return xp.where(Fz < FZMIN, Fz * (Fz / FZMIN) ** power, Fz) if FZMIN > 0.0 else Fz
 
 
 def overturning_moment(xp, P, pre, Fy):

@@ -36,6 +36,7 @@ _MATH = ('sin', 'cos', 'tan', 'atan', 'exp', 'log10', 'sqrt', 'acos')
 _PARAM_ONLY = ('q_a', 'q_fz1')   # functions of non-scaling parameters: evaluated at build
 _KEEP = frozenset(SCALING_NAMES)   # scaling factors stay run-time look-ups (live ROS parameters)
 WARMUP = 3    # calls with one parameter object before it is specialised
+FUSE = True   # inline the formula functions into one kernel body (records scalar-replaced)
 
 
 def _is_num(node: ast.AST) -> bool:
@@ -305,9 +306,264 @@ def _build(P, M):
                 break
             _Specialiser(P, M, {}).visit(fdef)
         body.append(fdef)
+    if FUSE:   # the callees stay defined for the few calls left inside expressions
+        root = spec['steady_state._solve']
+        fused = _fuse({f.name: f for f in body}, root, P, M, namespace)
+        body = [f for f in body if f.name != root] + [fused]
     module = ast.fix_missing_locations(ast.Module(body=body, type_ignores=[]))
     exec(compile(module, f'<pac2002 kernel {P.source or "params"}>', 'exec'), namespace)
     return namespace[spec['steady_state._solve']]
+
+
+# --- fusion: inline the formula functions into one body, then scalar-replace records --------
+
+class _Rename(ast.NodeTransformer):
+    def __init__(self, mapping: dict[str, str]) -> None:
+        self.mapping = mapping
+
+    def visit_Name(self, node: ast.Name) -> ast.AST:
+        new = self.mapping.get(node.id)
+        return ast.Name(new, node.ctx) if new else node
+
+
+def _single_return(fdef: ast.FunctionDef) -> bool:
+    """Return whether the only ``return`` of ``fdef`` is its last top-level statement."""
+    returns = [n for n in ast.walk(fdef) if isinstance(n, ast.Return)]
+    return len(returns) == 1 and fdef.body[-1] is returns[0]
+
+
+def _truncate_after_return(body: list) -> list:
+    """Drop the dead statements after a top-level return (left by folded branches)."""
+    for i, st in enumerate(body):
+        if isinstance(st, ast.Return):
+            return body[:i + 1]
+    return body
+
+
+class _Inliner:
+    """Inline calls ``target = f(args)`` of the specialised functions into a body."""
+
+    def __init__(self, fdefs: dict[str, ast.FunctionDef]) -> None:
+        self.fdefs = fdefs
+        self.count = 0
+
+    def _callee(self, value: ast.AST) -> ast.FunctionDef | None:
+        if (isinstance(value, ast.Call) and isinstance(value.func, ast.Name)
+                and value.func.id in self.fdefs and not value.keywords
+                and not any(isinstance(a, ast.Starred) for a in value.args)):
+            fdef = self.fdefs[value.func.id]
+            return fdef if _single_return(fdef) else None
+        return None
+
+    def _expand(self, fdef: ast.FunctionDef, call: ast.Call, target: ast.AST | None) -> list:
+        self.count += 1
+        tag = f'_i{self.count}_'
+        mapping = {name: tag + name for name in _locals(fdef)}
+        params = [a.arg for a in fdef.args.args]
+        defaults = dict(zip(params[len(params) - len(fdef.args.defaults):], fdef.args.defaults,
+                            strict=True))
+        out = []
+        for i, name in enumerate(params):
+            value = call.args[i] if i < len(call.args) else defaults[name]
+            out.append(ast.Assign([ast.Name(mapping[name], ast.Store())], value))
+        body = [_Rename(mapping).visit(ast.parse(ast.unparse(st)).body[0])
+                for st in fdef.body[:-1]
+                if not (isinstance(st, ast.Expr) and isinstance(st.value, ast.Constant))]
+        ret = _Rename(mapping).visit(ast.parse(ast.unparse(fdef.body[-1])).body[0]).value
+        out += self.block(body)
+        if target is not None:
+            if (isinstance(target, ast.Tuple) and isinstance(ret, ast.Tuple)
+                    and len(target.elts) == len(ret.elts)):
+                out += [ast.Assign([t], v) for t, v in zip(target.elts, ret.elts, strict=True)]
+            else:
+                out.append(ast.Assign([target], ret))
+        return out
+
+    def block(self, body: list) -> list:
+        """Inline every eligible call site of a statement list (recursively)."""
+        out = []
+        for st in body:
+            if isinstance(st, ast.Assign) and len(st.targets) == 1:
+                fdef = self._callee(st.value)
+                if fdef is not None:
+                    out += self._expand(fdef, st.value, st.targets[0])
+                    continue
+            for field in ('body', 'orelse'):
+                if isinstance(st, (ast.If, ast.For, ast.While)) and getattr(st, field):
+                    setattr(st, field, self.block(getattr(st, field)) or [ast.Pass()])
+            out.append(st)
+        return out
+
+
+def _nested_stores(body: list) -> set[str]:
+    """Names stored inside nested blocks (if/for/while) of a statement list."""
+    out: set[str] = set()
+    for st in body:
+        if isinstance(st, (ast.If, ast.For, ast.While)):
+            for n in ast.walk(st):
+                if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Store):
+                    out.add(n.id)
+    return out
+
+
+def _split_tuples(body: list) -> list:
+    """Split ``a, b = (x, y)`` into ``a = x; b = y`` when no target is read on the right."""
+    out = []
+    for st in body:
+        if (isinstance(st, ast.Assign) and len(st.targets) == 1
+                and isinstance(st.targets[0], ast.Tuple) and isinstance(st.value, ast.Tuple)
+                and len(st.targets[0].elts) == len(st.value.elts)
+                and all(isinstance(t, ast.Name) for t in st.targets[0].elts)):
+            targets = {t.id for t in st.targets[0].elts}
+            reads = {n.id for n in ast.walk(st.value) if isinstance(n, ast.Name)}
+            if not targets & reads:
+                out += [ast.Assign([t], v) for t, v in zip(st.targets[0].elts, st.value.elts,
+                                                           strict=True)]
+                continue
+        for field in ('body', 'orelse'):
+            if isinstance(st, (ast.If, ast.For, ast.While)) and getattr(st, field):
+                setattr(st, field, _split_tuples(getattr(st, field)))
+        out.append(st)
+    return out
+
+
+def _ssa(fn: ast.FunctionDef) -> None:
+    """Give every top-level re-assignment of a name a new version (straight-line SSA)."""
+    skip = _nested_stores(fn.body)
+    current: dict[str, str] = {}
+    seen: dict[str, int] = {a.arg: 1 for a in fn.args.args + fn.args.kwonlyargs}
+    for st in fn.body:
+        if isinstance(st, ast.Assign):
+            st.value = _Rename(current).visit(st.value)
+        else:
+            _Rename(current).visit(st)
+        if isinstance(st, ast.Assign):
+            for t in st.targets:
+                for n in ast.walk(t):
+                    if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Store) \
+                            and n.id not in skip:
+                        k = seen.get(n.id, 0)
+                        seen[n.id] = k + 1
+                        if k:
+                            new = f'{n.id}__v{k}'
+                            current[n.id] = new
+                            n.id = new
+                        else:
+                            current.pop(n.id, None)
+
+
+def _loads(fn: ast.AST) -> dict[str, int]:
+    counts: dict[str, int] = {}
+    for n in ast.walk(fn):
+        if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Load):
+            counts[n.id] = counts.get(n.id, 0) + 1
+    return counts
+
+
+def _stores(fn: ast.AST) -> dict[str, int]:
+    counts: dict[str, int] = {}
+    for n in ast.walk(fn):
+        if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Store):
+            counts[n.id] = counts.get(n.id, 0) + 1
+    return counts
+
+
+def _simplify(fn: ast.FunctionDef, records: dict[str, tuple[str, ...]], namespace: dict) -> bool:
+    """Alias propagation, scalar replacement of records, dead assignments; True if changed."""
+    stores = _stores(fn)
+    body_stores = dict(stores)
+    for a in fn.args.args + fn.args.kwonlyargs:
+        stores[a.arg] = stores.get(a.arg, 0) + 2
+    fields: dict[str, dict[str, ast.AST]] = {}
+    alias: dict[str, ast.AST] = {}
+    for st in ast.walk(fn):
+        if not (isinstance(st, ast.Assign) and len(st.targets) == 1
+                and isinstance(st.targets[0], ast.Name) and stores[st.targets[0].id] == 1):
+            continue
+        name, v = st.targets[0].id, st.value
+        if isinstance(v, ast.Name) and body_stores.get(v.id, 0) <= 1 and v.id != name:
+            alias[name] = v                                      # a = b, both bound once
+        elif (isinstance(v, ast.Call) and isinstance(v.func, ast.Name)
+              and v.func.id in records and not v.keywords
+              and len(v.args) == len(records[v.func.id])
+              and all(isinstance(x, ast.Constant) or _value(x) is not None
+                      or (isinstance(x, ast.Name) and stores.get(x.id, 0) == 1)
+                      for x in v.args)):
+            fields[name] = dict(zip(records[v.func.id], v.args, strict=True))
+        elif isinstance(v, (ast.Name, ast.Attribute)):           # a module-level record
+            obj = namespace.get(v.id) if isinstance(v, ast.Name) else None
+            if (isinstance(v, ast.Attribute) and isinstance(v.value, ast.Name)
+                    and v.value.id in namespace):
+                obj = getattr(namespace[v.value.id], v.attr, None)
+            if isinstance(obj, tuple) and hasattr(obj, '_fields') and all(
+                    isinstance(x, (int, float)) for x in obj):
+                fields[name] = {f: _const(float(x)) for f, x in zip(obj._fields, obj,
+                                                                   strict=True)}
+
+    changed = False
+
+    class _Sub(ast.NodeTransformer):
+        def visit_Name(self, node):
+            nonlocal changed
+            if isinstance(node.ctx, ast.Load) and node.id in alias:
+                changed = True
+                return ast.Name(alias[node.id].id, ast.Load())
+            return node
+
+        def visit_Attribute(self, node):
+            self.generic_visit(node)
+            nonlocal changed
+            if (isinstance(node.value, ast.Name) and isinstance(node.ctx, ast.Load)
+                    and node.value.id in fields and node.attr in fields[node.value.id]):
+                changed = True
+                return ast.parse(ast.unparse(fields[node.value.id][node.attr]),
+                                 mode='eval').body
+            return node
+
+    _Sub().visit(fn)
+    loads = _loads(fn)
+
+    class _Dead(ast.NodeTransformer):
+        def visit_Assign(self, node):
+            nonlocal changed
+            names = [t.id for t in node.targets if isinstance(t, ast.Name)]
+            if len(names) == len(node.targets) and not any(loads.get(n) for n in names):
+                changed = True
+                return None
+            return node
+
+    _Dead().visit(fn)
+    for n in ast.walk(fn):
+        for field in ('body', 'orelse'):
+            if isinstance(n, (ast.If, ast.For, ast.While, ast.FunctionDef)) and \
+                    hasattr(n, field) and getattr(n, field) == [] and field == 'body':
+                n.body = [ast.Pass()]
+    return changed
+
+
+def _fuse(fdefs: dict[str, ast.FunctionDef], root: str, P, M, namespace: dict):
+    """Inline everything reachable from ``root`` and simplify the single function left."""
+    records = {name: obj._fields for name, obj in namespace.items()
+               if isinstance(obj, type) and issubclass(obj, tuple) and hasattr(obj, '_fields')}
+    for fdef in fdefs.values():
+        fdef.body = _truncate_after_return(fdef.body)
+    fn = fdefs[root]
+    inliner = _Inliner({k: v for k, v in fdefs.items() if k != root})
+    for _ in range(8):                      # nested calls appear as callees are expanded
+        before = inliner.count
+        fn.body = inliner.block(fn.body)
+        if inliner.count == before:
+            break
+    fn.body = _split_tuples(fn.body)
+    _ssa(fn)
+    for _ in range(12):
+        fn.body = _split_tuples(fn.body)
+        changed = _propagate(fn)
+        _Specialiser(P, M, {}).visit(fn)
+        changed = _simplify(fn, records, namespace) or changed
+        if not changed:
+            break
+    return fn
 
 
 _BY_ID: dict[tuple[int, object], list] = {}        # (id(P), M) -> [P, kernel | None, calls]
