@@ -70,8 +70,23 @@ def _expr(text: str, **names: ast.AST) -> ast.AST:
     return _Put().visit(tree)
 
 
+_RAISING = {'_xp_sqrt': 'sqrt', '_xp_exp': 'exp', '_xp_acos': 'acos'}
+
+
 def _inline(f: ast.AST, args: list) -> ast.AST | None:
-    """Inline sgn, sgn⁺ and clamp of spec §0.2 when their argument is a plain name."""
+    """Inline the guarded backend helpers where plain Python gives the same result.
+
+    sgn, sgn⁺ and clamp of spec §0.2 when their argument is a plain name; ``div`` by a
+    non-zero constant; sqrt, exp and acos as the raw ``math`` functions, which raise instead
+    of returning NaN/Inf only for absurd inputs — ``steady_state._row`` then evaluates that
+    row on numpy (IEEE semantics).
+    """
+    if isinstance(f, ast.Name) and f.id in _RAISING:
+        return ast.Call(ast.Attribute(ast.Name('math', ast.Load()), _RAISING[f.id], ast.Load()),
+                        args, [])
+    if (isinstance(f, ast.Name) and f.id == '_xp_div' and len(args) == 2
+            and _value(args[1]) not in (None, 0.0)):
+        return ast.BinOp(args[0], ast.Div(), args[1])
     if not (isinstance(f, ast.Name) and args and isinstance(args[0], ast.Name)):
         return None
     x = args[0]
@@ -282,6 +297,7 @@ def _build(P, M):
     for mod in mods.values():
         namespace.update({k: v for k, v in vars(mod).items() if not k.startswith('__')})
     namespace.update({f'_xp_{k}': v for k, v in vars(backend.PY).items()})
+    namespace['math'] = math
     body = []
     for qual, fn in funcs.items():
         mname = qual.split('.')[0]

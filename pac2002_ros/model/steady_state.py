@@ -215,7 +215,7 @@ def _rows(params, M: Mode, cols: Array, omega_given: bool, phi) -> Array:
             P = params[i] if per_row else params
             rows.append(_row(solve or _kernel(P, M), P, M, Fz, k, a, g, pt, vx, p,
                              om if omega_given else None, phis[i] if phis is not None else None))
-        return np.array(rows, dtype=float).T.copy()
+        return np.array(rows, dtype=float).T
     out = np.empty((_NCOL, n))
     with np.errstate(all='ignore'):
         for s in range(0, n, CHUNK):
@@ -237,13 +237,15 @@ def _inputs(Fz, kappa, alpha, gamma, phit, Vx, P, omega, params) -> tuple[Array,
     vals = (Fz, kappa, alpha, gamma, phit, P0.LONGVL if Vx is None else Vx,
             0.0 if P is None else P, 0.0 if omega is None else omega)
     try:
-        n = max(np.size(v) for v in vals)
+        n = max(v.size if isinstance(v, np.ndarray) else 1 if isinstance(v, (int, float))
+                else np.size(v) for v in vals)
         X = np.empty((8, n))
         for i, v in enumerate(vals):
-            X[i] = np.ravel(v) if np.ndim(v) > 1 else v
+            X[i] = v.ravel() if isinstance(v, np.ndarray) and v.ndim > 1 else v
     except (ValueError, TypeError) as err:
         raise ModelInputError(f'inputs cannot be broadcast to one row count: {err}') from None
-    if not np.isfinite(X).all():
+    total = float(X.sum())       # finite unless some input is NaN/Inf (or the sum overflows)
+    if not total - total == 0.0 and not np.isfinite(X).all():
         bad = [name for name, row in zip(_INPUT_NAMES, X, strict=True)
                if not np.isfinite(row).all()]
         raise ModelInputError(f'input {", ".join(bad)} contains NaN or Inf')
@@ -282,7 +284,8 @@ _MIRROR_ECHO = (7, 8, 9, 33)      # echoed alpha, gamma, phit, processed alpha
 
 def _sanitize(out: Array) -> Array:
     """Documented last-resort clamp: a non-finite value becomes 0 (never seen in tests) [R]."""
-    if not np.all(np.isfinite(out)):
+    total = float(out.sum())
+    if not total - total == 0.0 and not np.isfinite(out).all():
         out = np.where(np.isfinite(out), out, 0.0)
     return out
 
@@ -337,7 +340,7 @@ def evaluate(params, Fz, kappa, alpha, gamma=0.0, phit=0.0, Vx=None, P=None, ome
     if flip:
         full[_MIRROR_OUTPUTS + _MIRROR_ECHO, :] *= -1.0                 # E11
     out = full[:30]
-    if M.limits and np.any(out[17] < 0.0):                              # §3.15.6 muy rule
+    if M.limits and out[17].min() < 0.0:                                # §3.15.6 muy rule
         out[17] = np.abs(out[17])
     out[28] = _inst_kya(out[1], full[33], out[25])
     if _finite:
