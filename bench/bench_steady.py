@@ -1,7 +1,9 @@
 """Steady-state benchmark: batch throughput and small-N call latency (issue 2).
 
-Prints evaluations per second for 1e5 and 1e6 random rows (modes 111 and 112) and the
-median time of one ``evaluate`` call for N = 1, 4, 8 rows.  Not collected by pytest.
+Prints evaluations per second for 1e5 and 1e6 random rows (modes 111 and 112; median of
+repeated calls after one untimed warm-up call, since the first touch of a few hundred MB of
+fresh memory costs up to 2x on this VM) and the median time of one ``evaluate`` call for
+N = 1, 4, 8 rows.  Not collected by pytest.
 Run: ``python bench/bench_steady.py [--tir FILE]``.
 """
 
@@ -29,6 +31,7 @@ def random_rows(params, n: int, rng: np.random.Generator) -> dict[str, np.ndarra
 def bench_batch(params, n: int, mode: int, repeat: int) -> float:
     """Median evaluations per second over ``repeat`` calls of ``n`` rows."""
     rows = random_rows(params, n, np.random.default_rng(1))
+    evaluate(params, mode=mode, **rows)  # warm-up: first touch of fresh memory is slow in VMs
     rates = []
     for _ in range(repeat):
         t0 = time.perf_counter()

@@ -9,8 +9,10 @@ Every formula of the model is written once against a backend ``xp`` (STYLE §3.4
   are guarded here to give the same IEEE results instead of raising.
 
 Both expose the same names: ``sin cos tan atan exp log10 sqrt acos abs sgn sgnp div where
-fmax fmin clip``.  ``sgn(0) = 0`` and ``sgnp(0) = +1`` (spec §0.2 sgn and sgn⁺).
-``where(c, a, b)`` evaluates both branches, so both must be safe.
+fmax fmin clip cos_atan``; ``cos_atan(x)`` is cos(atan(x)) computed as 1/sqrt(1 + x²), the
+same value (to round-off) at a fraction of the cost of two transcendental calls.
+``sgn(0) = 0`` and ``sgnp(0) = +1`` (spec §0.2 sgn and sgn⁺).  ``where(c, a, b)`` evaluates
+both branches, so both must be safe.
 """
 
 from __future__ import annotations
@@ -92,6 +94,11 @@ def _py_clip(x: float, lo: float, hi: float) -> float:
     return x
 
 
+def _py_cos_atan(x: float) -> float:
+    """cos(atan(x)) = 1/sqrt(1 + x²); 0 for |x| beyond 1e154 (x² overflows to inf)."""
+    return 1.0 / math.sqrt(1.0 + x * x)
+
+
 def _py_log10(x: float) -> float:
     if x > 0.0:
         return math.log10(x)
@@ -100,6 +107,11 @@ def _py_log10(x: float) -> float:
 
 def _np_sgnp(x):
     return np.where(x < 0.0, -1.0, 1.0)
+
+
+def _np_cos_atan(x):
+    """cos(atan(x)) = 1/sqrt(1 + x²) on arrays."""
+    return 1.0 / np.sqrt(1.0 + x * x)
 
 
 def _np_clip(x, lo, hi):
@@ -111,12 +123,14 @@ PY = SimpleNamespace(
     name='python',
     sin=math.sin, cos=math.cos, tan=math.tan, atan=math.atan, exp=_py_exp, log10=_py_log10,
     sqrt=_py_sqrt, acos=_py_acos, abs=abs, sgn=_py_sgn, sgnp=_py_sgnp, div=_py_div,
-    where=_py_where, fmax=_py_fmax, fmin=_py_fmin, clip=_py_clip, pi=math.pi,
+    where=_py_where, fmax=_py_fmax, fmin=_py_fmin, clip=_py_clip, cos_atan=_py_cos_atan,
+    pi=math.pi,
 )
 
 NP = SimpleNamespace(
     name='numpy',
     sin=np.sin, cos=np.cos, tan=np.tan, atan=np.arctan, exp=np.exp, log10=np.log10,
     sqrt=np.sqrt, acos=np.arccos, abs=np.abs, sgn=np.sign, sgnp=_np_sgnp, div=np.divide,
-    where=np.where, fmax=np.fmax, fmin=np.fmin, clip=_np_clip, pi=math.pi,
+    where=np.where, fmax=np.fmax, fmin=np.fmin, clip=_np_clip, cos_atan=_np_cos_atan,
+    pi=math.pi,
 )

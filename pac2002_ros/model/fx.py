@@ -46,7 +46,7 @@ def combined_fx(xp, P, M, pre, Fx0, gamma_sx):
     if M.clamp_E:
         Exa = xp.where(Exa > 1.0, 1.0, Exa)
     SHxa = P.RHX1                                                       # E82 [B 4.E57]
-    Bxa = ((P.RBX1 + P.RBX3 * gamma_sx * gamma_sx) * xp.cos(xp.atan(P.RBX2 * pre.kappa))
+    Bxa = ((P.RBX1 + P.RBX3 * gamma_sx * gamma_sx) * xp.cos_atan(P.RBX2 * pre.kappa)
            * P.LXAL)                                                    # E83 [B 4.E54]
     a_s = pre.alpha_s + SHxa                                            # E84 [B 4.E53]
     B0 = Bxa * SHxa

@@ -101,14 +101,14 @@ def combined_fy(xp, P, M, pre, Fy0, muy, zeta2, gamma_sy) -> CombinedFy:
     dfz, kappa, a_s = pre.dfz, pre.kappa, pre.alpha_s
     w = pre.w_s if M.fade_offsets else 1.0
     DVyk = (muy * pre.Fz * (P.RVY1 + P.RVY2 * dfz + P.RVY3 * gamma_sy)
-            * xp.cos(xp.atan(P.RVY4 * a_s)) * zeta2)                    # E87 [B 4.E67]
+            * xp.cos_atan(P.RVY4 * a_s) * zeta2)                    # E87 [B 4.E67]
     SVyk = DVyk * xp.sin(P.RVY5 * xp.atan(P.RVY6 * kappa)) * P.LVYKA * w  # E88 [B 4.E66] [E]
     SHyk = P.RHY1 + P.RHY2 * dfz                                        # E89 [B 4.E65]
     Eyk = P.REY1 + P.REY2 * dfz                                         # E90 [B 4.E64]
     if M.clamp_E:
         Eyk = xp.where(Eyk > 1.0, 1.0, Eyk)
     Cyk = P.RCY1                                                        # E91 [B 4.E63]
-    Byk = ((P.RBY1 + P.RBY4 * gamma_sy * gamma_sy) * xp.cos(xp.atan(P.RBY2 * (a_s - P.RBY3)))
+    Byk = ((P.RBY1 + P.RBY4 * gamma_sy * gamma_sy) * xp.cos_atan(P.RBY2 * (a_s - P.RBY3))
            * P.LYKA)                                                    # E92 [B 4.E62]
     ks = kappa + SHyk                                                   # E93 [B 4.E61]
     B0 = Byk * SHyk

@@ -32,7 +32,7 @@ _BINOPS = {ast.Add: operator.add, ast.Sub: operator.sub, ast.Mult: operator.mul,
            ast.Div: operator.truediv, ast.Pow: operator.pow}
 _CMPOPS = {ast.Lt: operator.lt, ast.LtE: operator.le, ast.Gt: operator.gt,
            ast.GtE: operator.ge, ast.Eq: operator.eq, ast.NotEq: operator.ne}
-_MATH = ('sin', 'cos', 'tan', 'atan', 'exp', 'log10', 'sqrt', 'acos')
+_MATH = ('sin', 'cos', 'tan', 'atan', 'exp', 'log10', 'sqrt', 'acos', 'cos_atan')
 _PARAM_ONLY = ('q_a', 'q_fz1')   # functions of non-scaling parameters: evaluated at build
 _KEEP = frozenset(SCALING_NAMES)   # scaling factors stay run-time look-ups (live ROS parameters)
 WARMUP = 3    # calls with one parameter object before it is specialised
@@ -94,6 +94,8 @@ def _inline(f: ast.AST, args: list) -> ast.AST | None:
         return _expr('1.0 if X > 0.0 else (-1.0 if X < 0.0 else 0.0)', X=x)
     if f.id == '_xp_sgnp':
         return _expr('-1.0 if X < 0.0 else 1.0', X=x)
+    if f.id == '_xp_cos_atan':
+        return _expr('1.0 / math.sqrt(1.0 + X * X)', X=x)
     if f.id == '_xp_clip' and all(_value(a) is not None for a in args[1:]):
         return _expr('LO if X < LO else (HI if X > HI else X)', X=x, LO=args[1], HI=args[2])
     return None

@@ -43,14 +43,14 @@ def spin(xp, P, M, pre, omega, phi=None) -> Spin:
         phi = (psidot - (1.0 - eps_gamma) * omega * xp.sin(gamma)) / Vct  # E29 [B 4.76]
     # zeta2/zeta3 argument: spin (mfeval) or turn slip phit (pac2002 preset, §4 #5, [S 63-65])
     phi23 = pre.phit if M.zeta23_phit else phi
-    Bxphi = P.PDXP1 * (1.0 + P.PDXP2 * dfz) * xp.cos(xp.atan(P.PDXP3 * pre.kappa))  # E30 [B 4.106]
-    zeta1 = xp.cos(xp.atan(Bxphi * R0 * phi))                           # E31 [B 4.105] [S 60]
-    zeta3 = xp.cos(xp.atan(P.PKYP1 * R0 * R0 * phi23 * phi23))          # E41 [B 4.79] [S 65]
-    Byphi = P.PDYP1 * (1.0 + P.PDYP2 * dfz) * xp.cos(xp.atan(P.PDYP3 * xp.tan(alpha)))  # E42
+    Bxphi = P.PDXP1 * (1.0 + P.PDXP2 * dfz) * xp.cos_atan(P.PDXP3 * pre.kappa)  # E30 [B 4.106]
+    zeta1 = xp.cos_atan(Bxphi * R0 * phi)                           # E31 [B 4.105] [S 60]
+    zeta3 = xp.cos_atan(P.PKYP1 * R0 * R0 * phi23 * phi23)          # E41 [B 4.79] [S 65]
+    Byphi = P.PDYP1 * (1.0 + P.PDYP2 * dfz) * xp.cos_atan(P.PDYP3 * xp.tan(alpha))  # E42
     r = R0 * xp.abs(phi23)
-    zeta2 = xp.cos(xp.atan(Byphi * (r + P.PDYP4 * xp.sqrt(r))))         # E43 [B 4.77] [S 63]
-    zeta5 = xp.cos(xp.atan(P.QDTP1 * R0 * phi))                         # E61 [B 4.91] [S 71]
-    zeta6 = xp.cos(xp.atan(P.QBRP1 * R0 * phi))                         # E66 [B 4.102] [S 76]
+    zeta2 = xp.cos_atan(Byphi * (r + P.PDYP4 * xp.sqrt(r)))         # E43 [B 4.77] [S 63]
+    zeta5 = xp.cos_atan(P.QDTP1 * R0 * phi)                         # E61 [B 4.91] [S 71]
+    zeta6 = xp.cos_atan(P.QBRP1 * R0 * phi)                         # E66 [B 4.102] [S 76]
     return Spin(phi, eps_gamma, zeta1, zeta2, zeta3, zeta5, zeta6)
 
 
