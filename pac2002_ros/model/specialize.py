@@ -84,6 +84,9 @@ def _inline(f: ast.AST, args: list) -> ast.AST | None:
     if isinstance(f, ast.Name) and f.id in _RAISING:
         return ast.Call(ast.Attribute(ast.Name('math', ast.Load()), _RAISING[f.id], ast.Load()),
                         args, [])
+    if isinstance(f, ast.Name) and f.id == '_xp_cos_atan' and len(args) == 1 and not \
+            isinstance(args[0], ast.Name):
+        return _expr('1.0 / math.sqrt(1.0 + X ** 2)', X=args[0])
     if (isinstance(f, ast.Name) and f.id == '_xp_div' and len(args) == 2
             and _value(args[1]) not in (None, 0.0)):
         return ast.BinOp(args[0], ast.Div(), args[1])
@@ -584,7 +587,7 @@ def _fuse(fdefs: dict[str, ast.FunctionDef], root: str, P, M, namespace: dict):
     return fn
 
 
-_BY_ID: dict[tuple[int, object], list] = {}        # (id(P), M) -> [P, kernel | None, calls]
+_BY_ID: dict[tuple[int, int], list] = {}   # (id(P), id(M)) -> [P, kernel | None, calls, M]
 _BY_STRUCTURE: dict[tuple, object] = {}             # (non-scaling values, M) -> kernel
 
 
@@ -601,12 +604,12 @@ def kernel(P, M):
     never pay the ~50 ms compilation).  Kernels are shared by parameter sets that differ only
     in their scaling factors, so a live change of ``scaling.*`` or ``W.mu`` compiles nothing.
     """
-    key = (id(P), M)
+    key = (id(P), id(M))
     entry = _BY_ID.get(key)
-    if entry is None or entry[0] is not P:
+    if entry is None or entry[0] is not P or entry[3] is not M:
         if len(_BY_ID) >= 4 * _CACHE_SIZE:
             _BY_ID.pop(next(iter(_BY_ID)))
-        _BY_ID[key] = [P, None, 1]
+        _BY_ID[key] = [P, None, 1, M]
         return None
     if entry[1] is not None:
         return entry[1]
