@@ -84,9 +84,9 @@ def _inline(f: ast.AST, args: list) -> ast.AST | None:
     if isinstance(f, ast.Name) and f.id in _RAISING:
         return ast.Call(ast.Attribute(ast.Name('math', ast.Load()), _RAISING[f.id], ast.Load()),
                         args, [])
-    if isinstance(f, ast.Name) and f.id == '_xp_cos_atan' and len(args) == 1 and not \
-            isinstance(args[0], ast.Name):
-        return _expr('1.0 / math.sqrt(1.0 + X ** 2)', X=args[0])
+    if isinstance(f, ast.Name) and f.id == '_xp_cos_atan' and len(args) == 1:
+        square = 'X * X' if isinstance(args[0], ast.Name) else 'X ** 2'   # evaluate X once
+        return _expr(f'1.0 / math.sqrt(1.0 + {square})', X=args[0])
     if (isinstance(f, ast.Name) and f.id == '_xp_div' and len(args) == 2
             and _value(args[1]) not in (None, 0.0)):
         return ast.BinOp(args[0], ast.Div(), args[1])
@@ -97,8 +97,6 @@ def _inline(f: ast.AST, args: list) -> ast.AST | None:
         return _expr('1.0 if X > 0.0 else (-1.0 if X < 0.0 else 0.0)', X=x)
     if f.id == '_xp_sgnp':
         return _expr('-1.0 if X < 0.0 else 1.0', X=x)
-    if f.id == '_xp_cos_atan':
-        return _expr('1.0 / math.sqrt(1.0 + X * X)', X=x)
     if f.id == '_xp_clip' and all(_value(a) is not None for a in args[1:]):
         return _expr('LO if X < LO else (HI if X > HI else X)', X=x, LO=args[1], HI=args[2])
     return None
@@ -251,11 +249,9 @@ def _locals(fn: ast.FunctionDef) -> set[str]:
 
 def _propagate(fn: ast.FunctionDef) -> bool:
     """Replace names bound once to a constant by the constant; True if anything changed."""
-    params = {a.arg for a in fn.args.args + fn.args.kwonlyargs}
-    stores: dict[str, int] = dict.fromkeys(params, 2)
-    for n in ast.walk(fn):
-        if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Store):
-            stores[n.id] = stores.get(n.id, 0) + 1
+    stores = _stores(fn)
+    for a in fn.args.args + fn.args.kwonlyargs:     # a parameter is never a constant here
+        stores[a.arg] = stores.get(a.arg, 0) + 2
     consts = {}
     for st in fn.body:
         if (isinstance(st, ast.Assign) and len(st.targets) == 1
@@ -554,11 +550,9 @@ def _simplify(fn: ast.FunctionDef, records: dict[str, tuple[str, ...]], namespac
             return node
 
     _Dead().visit(fn)
-    for n in ast.walk(fn):
-        for field in ('body', 'orelse'):
-            if isinstance(n, (ast.If, ast.For, ast.While, ast.FunctionDef)) and \
-                    hasattr(n, field) and getattr(n, field) == [] and field == 'body':
-                n.body = [ast.Pass()]
+    for n in ast.walk(fn):               # a block emptied by _Dead still needs a statement
+        if isinstance(n, (ast.If, ast.For, ast.While, ast.FunctionDef)) and not n.body:
+            n.body = [ast.Pass()]
     return changed
 
 
