@@ -15,6 +15,10 @@ Prints, over the measuring window (after ``--warmup``):
   the wait for the next step, 0..1/rate_hz).
 
 Targets (issue 4): rate >= 99.5 %, CPU <= 30 % of one core, latency p99 <= 2 ms.
+
+``--baseline`` runs, instead of the tire node, a bare rclpy node with the same topics, QoS,
+executor and 1 kHz timer that publishes the wrenches without any model or node logic (the
+load echoed in Fz): the rclpy / DDS floor on this machine, to compare the node's CPU with.
 Not collected by pytest. Example: ``python bench/bench_node.py --duration 10``.
 """
 
@@ -49,7 +53,53 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument('--executor', default='events', choices=('events', 'single'))
     p.add_argument('--slip-decimation', type=int, default=None,
                    help='node slip_decimation (default: the node default)')
+    p.add_argument('--baseline', action='store_true',
+                   help='measure a bare rclpy node with the same topics instead (the floor)')
+    p.add_argument('--serve-baseline', action='store_true', help=argparse.SUPPRESS)
     return p
+
+
+def _serve_baseline(rate_hz: float) -> int:
+    """Serve the --baseline child: same subscriptions, timer and publishers, no model or logic."""
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+    from rclpy.node import Node
+
+    from pac2002_ros import ros_io
+
+    rclpy.init()
+    node = Node('tire_node')
+    out = ros_io.WheelOutputs([f'{w}_contact' for w in WHEELS])
+    fz = [0.0] * len(WHEELS)
+    pubs = [node.create_publisher(ros_io.WrenchStamped, f'{w}/wrench', ros_io.OUTPUT_QOS)
+            for w in WHEELS]
+
+    def on_load(i):
+        def cb(data: bytes) -> None:
+            fz[i] = ros_io.parse_float64(data)
+        return cb
+
+    for i, w in enumerate(WHEELS):
+        node.create_subscription(ros_io.TwistStamped, f'{w}/twist',
+                                 lambda data: ros_io.parse_twist(data), ros_io.INPUT_QOS,
+                                 raw=True)
+        node.create_subscription(ros_io.Float64, f'{w}/load', on_load(i), ros_io.INPUT_QOS,
+                                 raw=True)
+
+    def tick() -> None:
+        sec, nsec = divmod(node.get_clock().now().nanoseconds, 1_000_000_000)
+        for i, p in enumerate(pubs):
+            p.publish(out.fill_wrench(i, sec, nsec, 0.0, 0.0, fz[i], 0.0, 0.0, 0.0))
+
+    node.create_timer(1.0 / rate_hz, tick)
+    executor = EventsExecutor()
+    executor.add_node(node)
+    try:
+        while rclpy.ok():
+            executor.spin_once(timeout_sec=0.5)
+    except Exception:   # shutdown by SIGTERM / SIGINT
+        pass
+    return 0
 
 
 def _env() -> dict[str, str]:
@@ -60,6 +110,9 @@ def _env() -> dict[str, str]:
 
 
 def _start_node(args: argparse.Namespace, env: dict[str, str]) -> subprocess.Popen:
+    if args.baseline:
+        return subprocess.Popen([sys.executable, __file__, '--serve-baseline', '--rate-hz',
+                                 str(args.rate_hz)], env=env)
     cmd = [sys.executable, '-m', 'pac2002_ros.node', '--executor', args.executor,
            '--ros-args', '--log-level', 'warn',
            '-p', f'wheels:=[{",".join(WHEELS)}]', '-p', f'rate_hz:={args.rate_hz}',
@@ -74,6 +127,8 @@ def _start_node(args: argparse.Namespace, env: dict[str, str]) -> subprocess.Pop
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark and print the numbers; 0 when every target is met, else 1."""
     args = _parser().parse_args(argv)
+    if args.serve_baseline:
+        return _serve_baseline(args.rate_hz)
     env = _env()
     os.environ.update({k: env[k] for k in ('ROS_AUTOMATIC_DISCOVERY_RANGE', 'ROS_DOMAIN_ID')})
     # A ROS client by nature (ruff.toml allows ROS only in the package's ROS modules).
@@ -172,9 +227,10 @@ def _report(args: argparse.Namespace, stamps: np.ndarray, arrivals: np.ndarray,
     frac = rate / args.rate_hz
     p50, p99, pmax = (np.percentile(period, 50), np.percentile(period, 99), period.max())
     l50, l99 = np.percentile(latency, 50), np.percentile(latency, 99)
-    print(f'tire node bench: {len(WHEELS)} wheels, rate_hz {args.rate_hz:g}, model '
-          f'{args.model}, executor {args.executor}, feed {args.feed_hz:g} Hz, '
-          f'{args.duration:g} s')
+    what = ('BASELINE (bare rclpy node, no model)' if args.baseline else
+            f'model {args.model}, executor {args.executor}')
+    print(f'tire node bench: {len(WHEELS)} wheels, rate_hz {args.rate_hz:g}, {what}, '
+          f'feed {args.feed_hz:g} Hz, {args.duration:g} s')
     print(f'  step rate       {rate:9.2f} Hz  ({100 * frac:.2f} % of {args.rate_hz:g}; '
           f'target >= {100 * TARGETS["rate"]:.1f} %)')
     print(f'  step period     p50 {1e3 * p50:.3f} ms  p99 {1e3 * p99:.3f} ms  '

@@ -47,6 +47,7 @@ NODE_NAME = 'tire_node'
 EXECUTORS = ('events', 'single')
 WARN_PERIOD_S = 5.0          # throttle of the per-wheel input warnings [s] (steady time)
 MAX_BURST = ros_io.OUTPUT_QOS.depth   # most wrenches per wheel published by one callback
+SPIN_BATCH = 1000            # spin_once calls between two Context.ok() checks (node.spin)
 _NS = 1_000_000_000
 
 ModelFactory = Callable[..., Any]
@@ -128,12 +129,12 @@ class TireNode(Node):
         self._n = n
         self._inputs = inp = WheelInputs(n)
         self._out = WheelOutputs(cfg.frame_id)
-        self._fz = np.zeros(n)              # load given to the model this step [N]
+        self._fz = [0.0] * n                # load given to the model this step [N]
         self._last_fxy = ([0.0] * n, [0.0] * n)  # Fx, Fy of the last step (E116 terms) [N]
         # One WheelState for the node's life: its arrays are updated in place (zero-order hold).
         wheel_state, tire_forces = _model_types()
         self._wheel = wheel_state(inp.Vx, inp.Vy, inp.omega, inp.yaw_rate, inp.gamma, self._fz)
-        self._zero_forces = tire_forces(*(np.zeros(n) for _ in tire_forces._fields))
+        self._zero_rows = [(0.0,) * len(tire_forces._fields)] * n
         self._live = [False] * n            # wheel had fresh, valid inputs at the last step
         self._mask = [np.arange(n) == i for i in range(n)]
         self._period_ns = max(1, round(_NS / cfg.rate_hz))
@@ -337,9 +338,9 @@ class TireNode(Node):
             elif cfg.vertical[i] == 'load':
                 self._fz[i] = inp.Fz[i]
             else:   # Fz from deflection (vertical.py), E116 terms from the last step
-                self._fz[i] = self._vertical[i].force(
+                self._fz[i] = float(self._vertical[i].force(
                     inp.rho[i], inp.rho_dot[i], inp.gamma[i], inp.omega[i],
-                    self._last_fxy[0][i], self._last_fxy[1][i])
+                    self._last_fxy[0][i], self._last_fxy[1][i]))
 
     def _restamp(self, now: int) -> None:
         """Give every input received so far the time `now` (e.g. before the first /clock)."""
@@ -378,18 +379,18 @@ class TireNode(Node):
         self._update_live(now)
         wheel = self._wheel
         dt = h / _NS
-        step = self._model.step
+        step = self._step_rows
         every = n <= MAX_BURST   # one wrench per step; after a long gap only the last
         try:
             for k in range(1, n + 1):
                 try:
-                    forces = step(dt, wheel)
+                    rows = step(dt, wheel)
                 except Exception as err:   # a model failure must not stop the node
                     if not self.context.ok():
                         return
-                    forces = self._model_failed(err)
+                    rows = self._model_failed(err)
                 if every or k == n:
-                    self._publish(t + k * h, forces)
+                    self._publish(t + k * h, rows)
         except Exception:
             if self.context.ok():
                 raise
@@ -397,30 +398,42 @@ class TireNode(Node):
         self.stats['ticks'] += 1
         self.stats['steps'] += n
 
-    def _publish(self, stamp: int, forces: Any) -> None:
+    def _step_rows(self, dt: float, wheel: Any) -> list[tuple[float, ...]]:
+        """One model step as per-wheel rows of the TireForces fields.
+
+        ``step_rows`` of the package's models; any other model's ``step`` (TireForces of
+        arrays, e.g. a test double) is converted.
+        """
+        model = self._model
+        fast = getattr(model, 'step_rows', None)
+        if fast is not None:
+            return fast(dt, wheel)
+        return list(zip(*(np.asarray(f, dtype=float).tolist() for f in model.step(dt, wheel)),
+                        strict=True))
+
+    def _publish(self, stamp: int, rows: list[tuple[float, ...]]) -> None:
         """Publish one wrench (and maybe one slip) per wheel; never a non-finite number."""
         sec, nanosec = divmod(stamp, _NS)
-        cfg, out, live = self._cfg, self._out, self._live
-        Fx, Fy, Fz = forces.Fx.tolist(), forces.Fy.tolist(), forces.Fz.tolist()
-        Mx, My, Mz = forces.Mx.tolist(), forces.My.tolist(), forces.Mz.tolist()
-        Rl = forces.Rl.tolist()
-        self._last_fxy = (Fx, Fy)
+        cfg, out, live, pubs = self._cfg, self._out, self._live, self._wrench_pubs
+        fill = out.fill_wrench
         center = cfg.output_point == 'wheel_center'
         dec = cfg.slip_decimation
         slip = dec > 0 and self.stats['published'] % dec == 0
-        for i in range(self._n):
-            v = (Fx[i], Fy[i], Fz[i], Mx[i], My[i], Mz[i])
+        fxy = self._last_fxy
+        for i, r in enumerate(rows):
+            Fx, Fy, Fz, Mx, My, Mz = v = r[:6]
+            fxy[0][i], fxy[1][i] = Fx, Fy
+            Rl = r[12]
             if not live[i]:
                 v = (0.0,) * 6
-            elif not all(map(math.isfinite, (*v, Rl[i]))):
+            elif (Fx + Fy + Fz + Mx + My + Mz + Rl) * 0.0 != 0.0:     # NaN or Inf somewhere
                 v = self._nonfinite(i, v)
             elif center:
-                v = (*v[:3], *ros_io.to_wheel_center(v[0], v[1], v[3], v[4], Rl[i]), v[5])
-            self._wrench_pubs[i].publish(out.fill_wrench(i, sec, nanosec, *v))
+                v = (Fx, Fy, Fz, *ros_io.to_wheel_center(Fx, Fy, Mx, My, Rl), Mz)
+            pubs[i].publish(fill(i, sec, nanosec, *v))
             if slip:
-                s = (forces.kappa[i], forces.alpha[i], forces.phit[i], forces.kappa_t[i],
-                     forces.alpha_t[i], forces.Re[i], Rl[i]) if live[i] else (0.0,) * 7
-                s = tuple(float(x) if math.isfinite(x) else 0.0 for x in s)
+                s = (*r[6:12], Rl) if live[i] else (0.0,) * 7
+                s = tuple(x if x * 0.0 == 0.0 else 0.0 for x in s)
                 self._slip_pubs[i].publish(out.fill_slip(i, s))
         self.stats['published'] += 1
 
@@ -431,7 +444,7 @@ class TireNode(Node):
         self.get_logger().error(f'tire model step failed: {type(err).__name__}: {err}; '
                                 'published zeros, transient states reset',
                                 throttle_duration_sec=WARN_PERIOD_S)
-        return self._zero_forces
+        return self._zero_rows
 
     def _nonfinite(self, i: int, v: tuple[float, ...]) -> tuple[float, ...]:
         """Last guard: a non-finite model output becomes a zero wrench and a state reset."""
@@ -469,12 +482,19 @@ def spin(executor: Any, context: Any = None) -> None:
 
     A ``spin_once`` loop: on rclpy 7.1.6 ``EventsExecutor.spin()`` did not fire timers in our
     runs (a 1 kHz timer stayed silent for seconds), while ``spin_once`` serves them at the full
-    rate.
+    rate.  The loop watches a flag set by the context's shutdown callback (``Context.ok()``
+    takes two locks: ~2 % of a core at 1 kHz) and re-checks ``ok()`` every SPIN_BATCH calls.
     """
     ctx = context if context is not None else rclpy.get_default_context()
-    while ctx.ok():
+    down = []
+    ctx.on_shutdown(lambda: down.append(True))
+    spin_once = executor.spin_once
+    while not down and ctx.ok():
         try:
-            executor.spin_once(timeout_sec=0.5)
+            for _ in range(SPIN_BATCH):
+                spin_once(timeout_sec=0.5)
+                if down:
+                    break
         except Exception:
             if ctx.ok():
                 raise

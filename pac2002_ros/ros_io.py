@@ -130,7 +130,7 @@ def _finite(*values: float) -> bool:
 
 
 class WheelInputs:
-    """Latest accepted inputs of N wheels (zero-order hold), preallocated (N,) arrays.
+    """Latest accepted inputs of N wheels (zero-order hold): lists of N floats.
 
     A message is accepted only when every field it carries is finite and within the
     plausibility limits of this module; a rejected message changes nothing (the last good
@@ -145,14 +145,14 @@ class WheelInputs:
 
     def __init__(self, n: int) -> None:
         self.n = n
-        self.Vx = np.zeros(n)        # [m/s]
-        self.Vy = np.zeros(n)        # [m/s]
-        self.omega = np.zeros(n)     # [rad/s]
-        self.yaw_rate = np.zeros(n)  # [rad/s]
-        self.gamma = np.zeros(n)     # [rad], 0 until received
-        self.Fz = np.zeros(n)        # [N]
-        self.rho = np.zeros(n)       # [m]
-        self.rho_dot = np.zeros(n)   # [m/s], from consecutive deflection messages
+        self.Vx = [0.0] * n          # [m/s]
+        self.Vy = [0.0] * n          # [m/s]
+        self.omega = [0.0] * n       # [rad/s]
+        self.yaw_rate = [0.0] * n    # [rad/s]
+        self.gamma = [0.0] * n       # [rad], 0 until received
+        self.Fz = [0.0] * n          # [N]
+        self.rho = [0.0] * n         # [m]
+        self.rho_dot = [0.0] * n     # [m/s], from consecutive deflection messages
         self.twist_ns = [0] * n
         self.load_ns = [0] * n
         self.deflection_ns = [0] * n

@@ -293,8 +293,7 @@ def _sigma_eff(P, model, d):
     if model == 'stretched_string':
         return sa, sa
     m = make_model('contact_mass', P)
-    aux = tuple(float(getattr(f, k)[0]) for k in ('Fx', 'Fy', 'Mz', 'Kxk', 'Kya', 'muy', 'a',
-                                                  'sigmax', 'sigmay', 't'))
+    aux = tuple(float(v[0]) for v in f)          # the Forces fields, as the model keeps them
     cy = m.body(m._const[0], aux, P.FNOMIN, 0.0, math.tan(d['alpha'][0])).cy
     carcass = abs(f.Kya[0]) / cy
     return 0.05 * a + carcass, a + carcass

@@ -290,8 +290,12 @@ def _functions():
     return mods, out
 
 
-def _build(P, M):
-    """Compile the specialised ``_solve`` for tyre ``P`` and mode ``M``."""
+def _build(P, M, pick: tuple[int, ...] | None = None):
+    """Compile the specialised ``_solve`` for tyre ``P`` and mode ``M``.
+
+    With ``pick`` (output indices), the kernel returns only those outputs of ``_solve``, in
+    that order, and the computations nothing picked needs are removed (dead assignments).
+    """
     mods, funcs = _functions()
     spec = {q: '_s_' + q.replace('.', '_') for q in funcs}
     namespace: dict = {}
@@ -325,7 +329,7 @@ def _build(P, M):
         body.append(fdef)
     if FUSE:   # the callees stay defined for the few calls left inside expressions
         root = spec['steady_state._solve']
-        fused = _fuse({f.name: f for f in body}, root, P, M, namespace)
+        fused = _fuse({f.name: f for f in body}, root, P, M, namespace, pick)
         body = [f for f in body if f.name != root] + [fused]
     module = ast.fix_missing_locations(ast.Module(body=body, type_ignores=[]))
     exec(compile(module, f'<pac2002 kernel {P.source or "params"}>', 'exec'), namespace)
@@ -469,6 +473,32 @@ def _ssa(fn: ast.FunctionDef) -> None:
                             current.pop(n.id, None)
 
 
+def _hoist_record_args(body: list, records: dict[str, tuple[str, ...]]) -> list:
+    """Bind the non-trivial arguments of top-level ``r = Record(...)`` to fresh names.
+
+    ``_hoisted_i = expr; r = Record(_hoisted_i, ...)`` evaluates the same expressions in the
+    same order; with every argument a constant or a name bound once, ``_simplify`` can then
+    replace ``r.field`` by the argument and drop the record.
+    """
+    out, k = [], 0
+    for st in body:
+        v = st.value if isinstance(st, ast.Assign) else None
+        if (isinstance(v, ast.Call) and isinstance(v.func, ast.Name) and v.func.id in records
+                and not v.keywords):
+            args = []
+            for a in v.args:
+                if isinstance(a, ast.Constant):
+                    args.append(a)
+                    continue
+                k += 1
+                name = f'_hoisted_{k}'
+                out.append(ast.Assign([ast.Name(name, ast.Store())], a))
+                args.append(ast.Name(name, ast.Load()))
+            v.args = args
+        out.append(st)
+    return out
+
+
 def _loads(fn: ast.AST) -> dict[str, int]:
     counts: dict[str, int] = {}
     for n in ast.walk(fn):
@@ -488,9 +518,8 @@ def _stores(fn: ast.AST) -> dict[str, int]:
 def _simplify(fn: ast.FunctionDef, records: dict[str, tuple[str, ...]], namespace: dict) -> bool:
     """Alias propagation, scalar replacement of records, dead assignments; True if changed."""
     stores = _stores(fn)
-    body_stores = dict(stores)
-    for a in fn.args.args + fn.args.kwonlyargs:
-        stores[a.arg] = stores.get(a.arg, 0) + 2
+    for a in fn.args.args + fn.args.kwonlyargs:   # an argument bound nowhere else: once
+        stores[a.arg] = stores.get(a.arg, 0) * 2 + 1
     fields: dict[str, dict[str, ast.AST]] = {}
     alias: dict[str, ast.AST] = {}
     for st in ast.walk(fn):
@@ -498,7 +527,7 @@ def _simplify(fn: ast.FunctionDef, records: dict[str, tuple[str, ...]], namespac
                 and isinstance(st.targets[0], ast.Name) and stores[st.targets[0].id] == 1):
             continue
         name, v = st.targets[0].id, st.value
-        if isinstance(v, ast.Name) and body_stores.get(v.id, 0) <= 1 and v.id != name:
+        if isinstance(v, ast.Name) and stores.get(v.id, 1) == 1 and v.id != name:
             alias[name] = v                                      # a = b, both bound once
         elif (isinstance(v, ast.Call) and isinstance(v.func, ast.Name)
               and v.func.id in records and not v.keywords
@@ -543,8 +572,11 @@ def _simplify(fn: ast.FunctionDef, records: dict[str, tuple[str, ...]], namespac
     class _Dead(ast.NodeTransformer):
         def visit_Assign(self, node):
             nonlocal changed
-            names = [t.id for t in node.targets if isinstance(t, ast.Name)]
-            if len(names) == len(node.targets) and not any(loads.get(n) for n in names):
+            names = [n.id for t in node.targets
+                     for n in (t.elts if isinstance(t, ast.Tuple) else [t])
+                     if isinstance(n, ast.Name)]
+            whole = sum(len(t.elts) if isinstance(t, ast.Tuple) else 1 for t in node.targets)
+            if len(names) == whole and not any(loads.get(n) for n in names):
                 changed = True
                 return None
             return node
@@ -556,7 +588,8 @@ def _simplify(fn: ast.FunctionDef, records: dict[str, tuple[str, ...]], namespac
     return changed
 
 
-def _fuse(fdefs: dict[str, ast.FunctionDef], root: str, P, M, namespace: dict):
+def _fuse(fdefs: dict[str, ast.FunctionDef], root: str, P, M, namespace: dict,
+          pick: tuple[int, ...] | None = None):
     """Inline everything reachable from ``root`` and simplify the single function left."""
     records = {name: obj._fields for name, obj in namespace.items()
                if isinstance(obj, type) and issubclass(obj, tuple) and hasattr(obj, '_fields')}
@@ -569,8 +602,14 @@ def _fuse(fdefs: dict[str, ast.FunctionDef], root: str, P, M, namespace: dict):
         fn.body = inliner.block(fn.body)
         if inliner.count == before:
             break
+    if pick is not None:
+        ret = fn.body[-1]
+        if not (isinstance(ret, ast.Return) and isinstance(ret.value, ast.Tuple)):
+            raise RuntimeError('pick needs a root ending in `return (...)`')
+        ret.value.elts = [ret.value.elts[i] for i in pick]
     fn.body = _split_tuples(fn.body)
     _ssa(fn)
+    fn.body = _hoist_record_args(fn.body, records)
     for _ in range(12):
         fn.body = _split_tuples(fn.body)
         changed = _propagate(fn)
@@ -581,8 +620,8 @@ def _fuse(fdefs: dict[str, ast.FunctionDef], root: str, P, M, namespace: dict):
     return fn
 
 
-_BY_ID: dict[tuple[int, int], list] = {}   # (id(P), id(M)) -> [P, kernel | None, calls, M]
-_BY_STRUCTURE: dict[tuple, object] = {}             # (non-scaling values, M) -> kernel
+_BY_ID: dict[tuple, list] = {}      # (id(P), id(M), pick) -> [P, kernel | None, calls, M]
+_BY_STRUCTURE: dict[tuple, object] = {}   # (non-scaling values, M, pick) -> kernel
 
 
 def _structure(P) -> tuple:
@@ -591,14 +630,15 @@ def _structure(P) -> tuple:
                  and f not in ('source', 'warnings', 'defaults_used', 'extra'))
 
 
-def kernel(P, M):
+def kernel(P, M, pick: tuple[int, ...] | None = None):
     """Specialised plain-float ``_solve`` for tyre ``P`` and mode ``M``, or None.
 
     None until ``P`` has been used ``WARMUP`` times (one-off evaluations, e.g. inside a fit,
     never pay the ~50 ms compilation).  Kernels are shared by parameter sets that differ only
     in their scaling factors, so a live change of ``scaling.*`` or ``W.mu`` compiles nothing.
+    With ``pick``, the kernel returns only those outputs (see ``_build``).
     """
-    key = (id(P), id(M))
+    key = (id(P), id(M), pick)
     entry = _BY_ID.get(key)
     if entry is None or entry[0] is not P or entry[3] is not M:
         if len(_BY_ID) >= 4 * _CACHE_SIZE:
@@ -610,10 +650,10 @@ def kernel(P, M):
     entry[2] += 1
     if entry[2] < WARMUP:
         return None
-    skey = (_structure(P), M)
+    skey = (_structure(P), M, pick)
     fn = _BY_STRUCTURE.get(skey)
     if fn is None:
-        fn = _build(P, M)
+        fn = _build(P, M, pick)
         if len(_BY_STRUCTURE) >= _CACHE_SIZE:
             _BY_STRUCTURE.pop(next(iter(_BY_STRUCTURE)))
         _BY_STRUCTURE[skey] = fn

@@ -97,7 +97,6 @@ class Forces(NamedTuple):
 
 
 _FORCE_IDX = (0, 1, 5, 3, 4, 29, 25, 16, 17, 30, 26, 27, 12, 19, 21, 15, 31, 32)
-_pick_forces = operator.itemgetter(*_FORCE_IDX)
 
 
 def _omega_estimate(xp, P, pre, vector: bool):
@@ -174,20 +173,31 @@ _NCOL = 34  # 30 outputs + a, Mzphi, Mzphi_inf, processed alpha
 SPECIALIZE = True  # plain-float rows use the kernel compiled for the tyre (specialize.py)
 
 
-def _kernel(P, M: Mode):
-    """Return the plain-float solver for (P, M): the specialised kernel once warm."""
+def _kernel(P, M: Mode, pick: tuple[int, ...] | None = None):
+    """Return the plain-float solver for (P, M): the specialised kernel once warm.
+
+    With ``pick`` the solver returns only those outputs (a kernel compiled for them, or
+    ``_solve`` followed by the selection).
+    """
     if SPECIALIZE:
-        fn = specialize.kernel(P, M)
+        fn = specialize.kernel(P, M, pick)
         if fn is not None:
             return fn
-    return _solve
+    if pick is None:
+        return _solve
+    select = operator.itemgetter(*pick)
+
+    def solve(*args):
+        return select(_solve(*args))
+    return solve
 
 
-def _row(solve, P, M: Mode, *args) -> tuple:
+def _row(solve, P, M: Mode, *args, pick: tuple[int, ...] | None = None) -> tuple:
     """Evaluate one row on plain floats, falling back to numpy on a float overflow.
 
     Absurd but finite inputs (1e300) make Python raise where numpy returns inf/nan; such a
     row is evaluated on the numpy backend instead (IEEE semantics, then sanitised).
+    ``pick``: the output indices ``solve`` returns (None: all).
     """
     try:
         return solve(PY, P, M, *args)
@@ -197,7 +207,8 @@ def _row(solve, P, M: Mode, *args) -> tuple:
             none = [a is None for a in args]
             res = _solve(NP, P, M, *(None if n else v for v, n in zip(vals, none, strict=True)),
                          vector=True)
-        return tuple(float(np.ravel(r)[0]) for r in res)
+        out = tuple(float(np.ravel(r)[0]) for r in res)
+        return out if pick is None else tuple(out[i] for i in pick)
 
 
 def _rows(params, M: Mode, cols: Array, omega_given: bool, phi) -> Array:
@@ -414,15 +425,42 @@ def forces(params, Fz, kappa, alpha, gamma=0.0, phit=0.0, Vx=None, omega=None, p
     return Forces(*(out[i] for i in _FORCE_IDX))
 
 
+def _finite(vals: tuple) -> tuple:
+    """``vals`` with every non-finite value replaced by 0 (the last-resort clamp of _sanitize)."""
+    s = sum(vals)
+    if s - s == 0.0:                     # all finite (x - x == 0 is False only for NaN/Inf)
+        return vals
+    return tuple(v if v - v == 0.0 else 0.0 for v in vals)
+
+
 def forces_row(P, M: Mode, Fz: float, kappa: float, alpha: float, gamma: float, phit: float,
                Vx: float, omega: float, phi: float | None = None) -> tuple[Any, ...]:
     """One row on the plain-float backend: the Forces fields as a tuple of floats.
 
     For per-wheel loops in the transient models (no array overhead).  Inputs must be finite.
     """
-    vals = _pick_forces(_row(_kernel(P, M), P, M, Fz, kappa, alpha, gamma, phit, Vx,
-                             P.INFLPRES, omega, phi))
-    s = sum(vals)
-    if s - s == 0.0:                     # all finite (x - x == 0 is False only for NaN/Inf)
-        return vals
-    return tuple(v if v - v == 0.0 else 0.0 for v in vals)  # last-resort clamp of _sanitize
+    return _finite(_row(_kernel(P, M, _FORCE_IDX), P, M, Fz, kappa, alpha, gamma, phit, Vx,
+                        P.INFLPRES, omega, phi, pick=_FORCE_IDX))
+
+
+def forces_solver(P, M: Mode):
+    """Return ``forces_row`` bound to (P, M): ``f(Fz, kappa, alpha, gamma, phit, Vx, omega, phi)``.
+
+    The per-tyre kernel is compiled now, so a long-lived caller (a wheel of a transient
+    model) skips the per-call kernel look-up.
+    """
+    kern = None
+    for _ in range(specialize.WARMUP if SPECIALIZE else 0):
+        kern = specialize.kernel(P, M, _FORCE_IDX)
+    if kern is None:
+        return functools.partial(forces_row, P, M)
+    p = P.INFLPRES
+
+    def row(Fz, kappa, alpha, gamma, phit, Vx, omega, phi=None):
+        try:
+            vals = kern(PY, P, M, Fz, kappa, alpha, gamma, phit, Vx, p, omega, phi)
+        except (ValueError, OverflowError, ZeroDivisionError):
+            return forces_row(P, M, Fz, kappa, alpha, gamma, phit, Vx, omega, phi)
+        s = sum(vals)
+        return vals if s - s == 0.0 else _finite(vals)
+    return row

@@ -71,3 +71,26 @@ def test_warm_up_and_scaling_factors_stay_live():
     for _ in range(specialize.WARMUP):
         k3 = specialize.kernel(other, M)
     assert k3 is not k                                     # a coefficient change recompiles
+
+
+@pytest.mark.parametrize('mode', [Mode.transient(False), Mode.transient(True)],
+                         ids=('transient', 'transient-turn-slip'))
+@pytest.mark.parametrize('tire', TIRES)
+def test_picked_kernel_equals_formula_code(tire, mode):
+    # the forces-only kernel (dead computations removed) and forces_solver (bound kernel)
+    logging.disable(logging.WARNING)
+    p = read_tir(TIR / f'{tire}.tir')
+    pick = steady_state._FORCE_IDX
+    kernel = specialize._build(p, mode, pick)
+    row_fn = steady_state.forces_solver(p, mode)
+    for row in _rows(p):
+        ref = steady_state._solve(PY, p, mode, *row)
+        got = kernel(PY, p, mode, *row)
+        assert len(got) == len(pick)
+        for j, g in zip(pick, got, strict=True):
+            r = ref[j]
+            if math.isfinite(r):
+                assert abs(g - r) <= 1e-12 * max(1.0, abs(r)), (tire, row, j, r, g)
+        Fz, k, a, g_, pt, vx, _p, om = row
+        bound = row_fn(Fz, k, a, g_, pt, vx, om)
+        assert bound == steady_state.forces_row(p, mode, Fz, k, a, g_, pt, vx, om)

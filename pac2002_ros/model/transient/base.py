@@ -29,7 +29,7 @@ from pac2002_ros.model import backend
 from pac2002_ros.model.common import rolling_radius
 from pac2002_ros.model.kinematics import Slips, eps_gamma, wheel_slips
 from pac2002_ros.model.modes import Mode
-from pac2002_ros.model.steady_state import Forces, forces_row
+from pac2002_ros.model.steady_state import Forces, forces_row, forces_solver
 from pac2002_ros.model.transient.transition import Transition
 
 Array = npt.NDArray[np.float64]
@@ -95,6 +95,20 @@ class TireLaw:
         """Steady-state Forces fields at one operating point (spec §3 via ``forces_row``)."""
         return forces_row(P, M, Fz, kappa, alpha, gamma, phit, Vx, omega, phi)
 
+    def bind(self, P, M: Mode):
+        """``row`` with (P, M) bound: ``f(Fz, kappa, alpha, gamma, phit, Vx, omega, phi)``.
+
+        The Magic Formula binds its compiled per-tyre kernel (``forces_solver``); a law that
+        overrides ``row`` is bound as it is.
+        """
+        if type(self).row is TireLaw.row:
+            return forces_solver(P, M)
+        row = self.row
+
+        def bound(Fz, kappa, alpha, gamma, phit, Vx, omega, phi=None):
+            return row(P, M, Fz, kappa, alpha, gamma, phit, Vx, omega, phi)
+        return bound
+
     def radius(self, P, Fz: float, omega: float, dpi: float) -> tuple[float, float]:
         """Effective rolling radius Re and free radius R_omega [m] (E19-E21)."""
         return rolling_radius(backend.PY, P, Fz, omega, dpi)
@@ -103,9 +117,10 @@ class TireLaw:
 class WheelConst:
     """Per-wheel constants derived once from the parameters (rebuilt by ``set_params``)."""
 
-    def __init__(self, P, mode: Mode) -> None:
+    def __init__(self, P, mode: Mode, row=None) -> None:
         self.P = P
         self.M = mode
+        self.row = row                  # the law bound to (P, mode): TireLaw.bind
         self.turn_slip = mode.turn_slip
         self.dpi = (P.INFLPRES - P.NOMPRES) / P.NOMPRES                 # E14 [B 4.E2b]
         self.VXLOW = P.VXLOW if P.VXLOW > 0.0 else 1.0                 # denominator guard [R]
@@ -185,17 +200,24 @@ class TransientModel:
         TireForces
             (N,) arrays, finite for any finite input.
         """
+        return TireForces(*np.array(self.step_rows(dt, wheel), dtype=float).T)
+
+    def step_rows(self, dt: float, wheel: WheelState) -> list[tuple[float, ...]]:
+        """``step`` without the arrays: per wheel, a tuple of the ``TireForces`` fields.
+
+        The node's path (no numpy on a few wheels); ``wheel`` may hold lists of floats.
+        """
         if not (isinstance(dt, (int, float, np.floating)) and 0.0 < dt < math.inf):
             raise ModelInputError(f'dt must be a finite number > 0 s, got {dt!r}')
         dt = float(dt)
-        cols = self._columns(wheel)
         rows = []
-        for i, u in enumerate(zip(*cols, strict=True)):
-            out, self._state[i] = self._wheel_step(i, dt, u)
+        state = self._state
+        for i, u in enumerate(zip(*self._columns(wheel), strict=True)):
+            out, state[i] = self._wheel_step(i, dt, u)
             rows.append(out)
         self.t += dt
         self.n_steps += 1
-        return TireForces(*np.array(rows, dtype=float).T)
+        return rows
 
     def set_params(self, i: int, params) -> None:
         """Swap the parameters of wheel ``i`` (e.g. live scaling factors); states are kept.
@@ -236,7 +258,7 @@ class TransientModel:
         use = int(P.USE_MODE)
         ts = self._turn_slip or abs(use) == 25                          # spec §2.5, §5.3
         mode = Mode.transient(ts, self._preset).with_use_mode(use)
-        return WheelConst(P, mode)
+        return WheelConst(P, mode, self.law.bind(P, mode))
 
     def _columns(self, wheel: WheelState) -> list[list[float]]:
         if not isinstance(wheel, tuple) or len(wheel) != 6:
@@ -244,13 +266,15 @@ class TransientModel:
         n = self._n
         cols = []
         for name, x in zip(WheelState._fields, wheel, strict=True):
-            if isinstance(x, np.ndarray):
-                if x.shape == (n,):
-                    col = x.astype(float, copy=False).tolist()
-                elif x.size == 1:
-                    col = [float(x.reshape(()))] * n
-                else:
+            tx = type(x)
+            if tx is list and len(x) == n:
+                col = x                                         # the node's path
+            elif tx is np.ndarray and x.shape == (n,):
+                col = x.tolist()
+            elif isinstance(x, np.ndarray):
+                if x.size != 1:
                     raise ModelInputError(f'{name} has shape {x.shape}, expected ({n},)')
+                col = [x.reshape(()).item()] * n
             elif isinstance(x, (int, float, np.floating, np.integer)) and not isinstance(x, bool):
                 col = [float(x)] * n
             else:
@@ -260,12 +284,26 @@ class TransientModel:
                     raise ModelInputError(f'{name} must be numbers, got {x!r}') from None
                 if len(col) != n:
                     raise ModelInputError(f'{name} has {len(col)} values for {n} wheels')
-            if not math.isfinite(math.fsum(col)):      # cheap test first; fsum may overflow
-                for v in col:
-                    if not math.isfinite(v):
-                        raise ModelInputError(f'{name} contains NaN or Inf: {col}')
+            try:
+                s = sum(col)
+                ok = s - s == 0.0           # False for NaN, Inf (or an overflowing sum)
+            except TypeError:
+                ok = False
+            if not ok:
+                col = self._checked(name, col)
             cols.append(col)
         return cols
+
+    @staticmethod
+    def _checked(name: str, col: list) -> list[float]:
+        """``col`` as floats after the slow element-wise check; ModelInputError if not finite."""
+        try:
+            out = [float(v) for v in col]
+        except (TypeError, ValueError):
+            raise ModelInputError(f'{name} must be numbers, got {col!r}') from None
+        if not all(map(math.isfinite, out)):
+            raise ModelInputError(f'{name} contains NaN or Inf: {out}')
+        return out
 
     def _wheel_step(self, i: int, dt: float, u: tuple) -> tuple[tuple, Any]:
         c = self._const[i]
@@ -296,13 +334,11 @@ class TransientModel:
     def _row(self, c: WheelConst, Fz: float, kappa: float, alpha: float, gamma: float,
              phit: float, Vx: float, omega: float, phi: float | None) -> tuple:
         """Evaluate the law for wheel constants ``c`` (Forces fields), blended in a transition."""
-        r = self.law.row(c.P, c.M, Fz, kappa, alpha, gamma, phit, Vx, omega, phi)
+        r = c.row(Fz, kappa, alpha, gamma, phit, Vx, omega, phi)
         tr = c.transition
         if tr is None:
             return r
-        o = tr.old
-        return tr.blend(self.law.row(o.P, o.M, Fz, kappa, alpha, gamma, phit, Vx, omega, phi),
-                        r)
+        return tr.blend(tr.old.row(Fz, kappa, alpha, gamma, phit, Vx, omega, phi), r)
 
     @staticmethod
     def _advance_transition(c: WheelConst, dt: float, Vx: float, Lx: float, Ly: float) -> None:

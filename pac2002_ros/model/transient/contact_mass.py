@@ -164,7 +164,7 @@ class ContactMass(TransientModel):
         c : WheelConst
             Wheel constants.
         aux : tuple
-            Law outputs (Fsx, Fsy, Msz, Kxk, Kya, muy, a, sigma_kappa, sigma_alpha, t, ...).
+            Law outputs (the ``steady_state.Forces`` fields of the last evaluation).
         Fz : float
             Load [N].
         kappa_p : float
@@ -177,10 +177,16 @@ class ContactMass(TransientModel):
         BodyParams
             Masses, springs, dampers and the tread relaxation length sigma_c.
         """
-        _, _, _, Kxk, Kya, muy, a, sk, sa = aux[:9]
+        return BodyParams(*self._body(c, aux, Fz, kappa_p, q))
+
+    def _body(self, c: WheelConst, aux: tuple, Fz: float, kappa_p: float, q: float) -> tuple:
+        """``body`` as the tuple (m, J, cx, cy, cpsi, kx, ky, kpsi, sigma_c) (the step's path)."""
+        Kxk, Kya, muy, a = aux[I_KXK], aux[I_KYA], aux[I_MUY], aux[I_A]
+        sk, sa = aux[I_SX], aux[I_SY]
         P = c.P
         a = a if a > A_MIN else A_MIN
-        Kxk, aKya = abs(Kxk), abs(Kya)
+        Kxk = -Kxk if Kxk < 0.0 else Kxk
+        aKya = -Kya if Kya < 0.0 else Kya
         if c.cx_file or c.cy_file:
             dfz = (Fz - c.Fz0p) / c.Fz0p                                 # E13
             Cx_f, Cy_f = carcass_stiffness(P, dfz, c.dpi)               # E119 [P 17, 18]
@@ -216,7 +222,7 @@ class ContactMass(TransientModel):
         xi = math.sqrt(q * q + ratio * ratio * kappa_p * kappa_p) / kd  # E138 [S 56] [R]
         f = 1.0 - theta * xi
         sigma_c = a * (f if f > SIGC_FLOOR else SIGC_FLOOR)             # E136 [S 54] + guard
-        return BodyParams(m, J, cx, cy, cpsi, kx, ky, kpsi, sigma_c)
+        return m, J, cx, cy, cpsi, kx, ky, kpsi, sigma_c
 
     def _initial_state(self, c: WheelConst):
         # u, v, beta, Vcx, Vcy, r_c, kappa~, q, phi_M, cached law outputs
@@ -235,29 +241,25 @@ class ContactMass(TransientModel):
         else:
             phit, phi = sl.phit, None
         if c.transition is None:
-            r = self.law.row(c.P, c.M, Fz, kappa_p, alpha_p, gamma, phit, Vx, omega, phi)
+            r = c.row(Fz, kappa_p, alpha_p, gamma, phit, Vx, omega, phi)
         else:                                                           # road change [R]
             r = self._row(c, Fz, kappa_p, alpha_p, gamma, phit, Vx, omega, phi)
-        aux = (r[I_FX], r[I_FY], r[I_MZ], r[I_KXK], r[I_KYA], r[I_MUY], r[I_A], r[I_SX],
-               r[I_SY], r[I_T], r[I_MZPHI], r[I_MZPHI_INF])
-        return r, aux, kappa_p, alpha_p
+        return r, kappa_p, alpha_p
 
     def _update(self, c, state, dt, u, sl):
         Vx, _Vy, omega, yaw_rate, gamma, Fz = u
         u0, v0, b0, U0, V0, r0, k0, q0, phiM, aux = state
         if aux is None:
-            aux = self._evaluate(c, Fz, k0, q0, phiM, sl, u)[1]
-        Fsx, Fsy, Msz, Kxk, Kya = aux[:5]
-        t, Mzphi, Mzphi_inf = aux[9:]
+            aux = self._evaluate(c, Fz, k0, q0, phiM, sl, u)[0]
+        Fsx, Fsy, Msz, Kxk, Kya = aux[I_FX], aux[I_FY], aux[I_MZ], aux[I_KXK], aux[I_KYA]
+        t, Mzphi, Mzphi_inf = aux[I_T], aux[I_MZPHI], aux[I_MZPHI_INF]
         h = dt
         w = abs(Vx)
         s = -1.0 if Vx < 0.0 else 1.0
-        bp = self.body(c, aux, Fz, k0 * s, q0)
-        m, sc = bp.m, bp.sigma_c
+        m, J, cx, cy, cpsi, kx, ky, kpsi, sc = self._body(c, aux, Fz, k0 * s, q0)
         Vsx, Vsy = sl.Vsx, sl.Vsy
         # longitudinal (u, Vcx, kappa~): linearly implicit Euler, closed form
         Cx = _slope(Fsx, k0, abs(Kxk))                                  # dFsx/dkappa~ [R]
-        cx, kx = bp.cx, bp.kx
         a11 = m + h * kx + h * h * cx
         b1 = m * U0 + h * (Fsx - Cx * k0 - cx * u0 + (h * cx + kx) * Vsx + m * r0 * V0)
         dk = sc + h * w
@@ -276,7 +278,6 @@ class ContactMass(TransientModel):
         Cm = -t * Cy                                                    # dMsz/dq ~ -t·dFsy/dq
         if Vx * Cm < 0.0:
             Cm = 0.0                                                    # keep only if stiffening
-        cy, ky, cpsi, kpsi, J = bp.cy, bp.ky, bp.cpsi, bp.kpsi, bp.J
         beta_st = Msz / cpsi                                            # E135 [S 53]
         l11 = m + h * ky + h * h * cy
         l13 = -h * Cy
@@ -299,9 +300,9 @@ class ContactMass(TransientModel):
             phiM = advance_spin(phiM, b, w, sc, h, Mzphi, Mzphi_inf, c.VXLOW, c.R0)
         if c.transition is not None:        # road change: tread + carcass length [R] §6 T4
             self._advance_transition(c, h, Vx, sc + abs(Kxk) / cx, sc + abs(Kya) / cy)
-        rr, aux, kappa_p, alpha_p = self._evaluate(c, Fz, k, q, phiM, sl, u)
+        rr, kappa_p, alpha_p = self._evaluate(c, Fz, k, q, phiM, sl, u)
         Fx = cx * uu + kx * (U - Vsx)                                   # E140
         Fy = cy * v + ky * (V - Vsy)
         Mz = cpsi * beta + kpsi * (r - yaw_rate)
-        state = (uu, v, beta, U, V, r, k, q, phiM, aux)
+        state = (uu, v, beta, U, V, r, k, q, phiM, rr)
         return (Fx, Fy, rr[I_MX], rr[I_MY], Mz, kappa_p, alpha_p, rr[I_RL]), state

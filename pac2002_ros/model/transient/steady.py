@@ -35,5 +35,5 @@ class SteadyState(TransientModel):
             phit = phi = sl.phi                                         # E8, as E144 [R]
         else:
             phit, phi = sl.phit, None
-        r = self.law.row(c.P, c.M, Fz, kappa_t, alpha_t, gamma, phit, Vx, omega, phi)
+        r = c.row(Fz, kappa_t, alpha_t, gamma, phit, Vx, omega, phi)
         return (r[I_FX], r[I_FY], r[I_MX], r[I_MY], r[I_MZ], kappa_t, alpha_t, r[I_RL]), state

@@ -111,7 +111,7 @@ class StretchedString(TransientModel):
         else:
             phit, phi = sl.phit, None
         if c.transition is None:
-            r = self.law.row(P, c.M, Fz, kappa_t, alpha_t, gamma, phit, Vx, omega, phi)  # E127
+            r = c.row(Fz, kappa_t, alpha_t, gamma, phit, Vx, omega, phi)  # E127
         else:                                                           # road change [R]
             self._advance_transition(c, dt, Vx, sk, sa)
             r = self._row(c, Fz, kappa_t, alpha_t, gamma, phit, Vx, omega, phi)  # E127

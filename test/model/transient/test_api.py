@@ -103,3 +103,31 @@ def test_reset_and_set_params_validation(params):
         m.set_params(0, {'FNOMIN': 1.0}.get)
     with pytest.raises(ModelInputError, match='TireParams'):
         make_model('stretched_string', 3.0)
+
+
+@pytest.mark.parametrize('model', sorted(MODELS))
+def test_step_rows_equal_step_and_list_inputs(params, model):
+    # the node's path (lists in, tuples out) is the same computation as step()
+    cols = ([0.0, 1.0, 10.0, -5.0], [0.1, -0.2, 0.5, 0.0], [0.0, 3.0, 30.0, -15.0],
+            [0.0, 0.1, -0.2, 0.0], [0.0, 0.02, 0.0, -0.01], [params.FNOMIN, 0.0, 3000.0, 5000.0])
+    a = make_model(model, params, n_wheels=4, turn_slip=True)
+    b = make_model(model, params, n_wheels=4, turn_slip=True)
+    for _ in range(20):
+        out = a.step(1e-3, WheelState(*(np.array(c) for c in cols)))
+        rows = b.step_rows(1e-3, WheelState(*cols))
+    assert len(rows) == 4
+    assert all(len(r) == len(TireForces._fields) for r in rows)
+    np.testing.assert_array_equal(np.array(rows).T, np.array(out))
+    assert b.n_steps == 20
+
+
+def test_nonfinite_and_absurd_inputs(params):
+    m = make_model('contact_mass', params, n_wheels=2)
+    for bad in ([np.inf, -np.inf], [np.nan, 1.0], np.array([1.0, np.inf])):
+        with pytest.raises(ModelInputError, match='NaN or Inf'):
+            m.step(1e-3, WheelState(bad, 0.0, 0.0, 0.0, 0.0, 1000.0))
+    with pytest.raises(ModelInputError, match='numbers'):
+        m.step(1e-3, WheelState(['a', 1.0], 0.0, 0.0, 0.0, 0.0, 1000.0))
+    # finite but absurd (their sum overflows): no crash, finite output
+    out = m.step(1e-3, WheelState([1e308, 1e308], 0.0, 0.0, 0.0, 0.0, 1000.0))
+    assert all(np.all(np.isfinite(f)) for f in out)
