@@ -23,7 +23,7 @@ import operator
 import textwrap
 from types import FunctionType
 
-from pac2002_ros.model import backend, common, extras, fx, fy, mx_my, mz, turn_slip
+from pac2002_ros.model import backend, common, extras, fx, fy, kinematics, mx_my, mz, turn_slip
 from pac2002_ros.model.keys import SCALING_NAMES
 
 _PARAM, _MODE, _XP = 'P', 'M', 'xp'
@@ -280,7 +280,8 @@ def _functions():
     from pac2002_ros.model import steady_state
 
     mods = {'common': common, 'turn_slip': turn_slip, 'fx': fx, 'fy': fy, 'mz': mz,
-            'mx_my': mx_my, 'extras': extras, 'steady_state': steady_state}
+            'mx_my': mx_my, 'extras': extras, 'kinematics': kinematics,
+            'steady_state': steady_state}
     out = {}
     for mname, mod in mods.items():
         for fname, obj in vars(mod).items():
@@ -290,11 +291,13 @@ def _functions():
     return mods, out
 
 
-def _build(P, M, pick: tuple[int, ...] | None = None):
-    """Compile the specialised ``_solve`` for tyre ``P`` and mode ``M``.
+def _build(P, M, pick: tuple[int, ...] | None = None, root: str = 'steady_state._solve'):
+    """Compile the specialised formula function ``root`` for tyre ``P`` and mode ``M``.
 
-    With ``pick`` (output indices), the kernel returns only those outputs of ``_solve``, in
-    that order, and the computations nothing picked needs are removed (dead assignments).
+    ``root`` is a qualified name of a formula function (``steady_state._solve`` by default,
+    or e.g. ``common.rolling_radius``, ``kinematics.wheel_slips``).  With ``pick`` (output
+    indices), the kernel returns only those outputs, in that order, and the computations
+    nothing picked needs are removed (dead assignments).
     """
     mods, funcs = _functions()
     spec = {q: '_s_' + q.replace('.', '_') for q in funcs}
@@ -328,12 +331,11 @@ def _build(P, M, pick: tuple[int, ...] | None = None):
             _Specialiser(P, M, {}).visit(fdef)
         body.append(fdef)
     if FUSE:   # the callees stay defined for the few calls left inside expressions
-        root = spec['steady_state._solve']
-        fused = _fuse({f.name: f for f in body}, root, P, M, namespace, pick)
-        body = [f for f in body if f.name != root] + [fused]
+        fused = _fuse({f.name: f for f in body}, spec[root], P, M, namespace, pick)
+        body = [f for f in body if f.name != spec[root]] + [fused]
     module = ast.fix_missing_locations(ast.Module(body=body, type_ignores=[]))
     exec(compile(module, f'<pac2002 kernel {P.source or "params"}>', 'exec'), namespace)
-    return namespace[spec['steady_state._solve']]
+    return namespace[spec[root]]
 
 
 # --- fusion: inline the formula functions into one body, then scalar-replace records --------
@@ -620,8 +622,8 @@ def _fuse(fdefs: dict[str, ast.FunctionDef], root: str, P, M, namespace: dict,
     return fn
 
 
-_BY_ID: dict[tuple, list] = {}      # (id(P), id(M), pick) -> [P, kernel | None, calls, M]
-_BY_STRUCTURE: dict[tuple, object] = {}   # (non-scaling values, M, pick) -> kernel
+_BY_ID: dict[tuple, list] = {}   # (id(P), id(M), pick, root) -> [P, kernel | None, calls, M]
+_BY_STRUCTURE: dict[tuple, object] = {}   # (non-scaling values, M, pick, root) -> kernel
 
 
 def _structure(P) -> tuple:
@@ -630,15 +632,16 @@ def _structure(P) -> tuple:
                  and f not in ('source', 'warnings', 'defaults_used', 'extra'))
 
 
-def kernel(P, M, pick: tuple[int, ...] | None = None):
+def kernel(P, M, pick: tuple[int, ...] | None = None, root: str = 'steady_state._solve'):
     """Specialised plain-float ``_solve`` for tyre ``P`` and mode ``M``, or None.
 
     None until ``P`` has been used ``WARMUP`` times (one-off evaluations, e.g. inside a fit,
     never pay the ~50 ms compilation).  Kernels are shared by parameter sets that differ only
     in their scaling factors, so a live change of ``scaling.*`` or ``W.mu`` compiles nothing.
-    With ``pick``, the kernel returns only those outputs (see ``_build``).
+    With ``pick``, the kernel returns only those outputs; ``root`` selects the formula
+    function (see ``_build``).
     """
-    key = (id(P), id(M), pick)
+    key = (id(P), id(M), pick, root)
     entry = _BY_ID.get(key)
     if entry is None or entry[0] is not P or entry[3] is not M:
         if len(_BY_ID) >= 4 * _CACHE_SIZE:
@@ -650,10 +653,10 @@ def kernel(P, M, pick: tuple[int, ...] | None = None):
     entry[2] += 1
     if entry[2] < WARMUP:
         return None
-    skey = (_structure(P), M, pick)
+    skey = (_structure(P), M, pick, root)
     fn = _BY_STRUCTURE.get(skey)
     if fn is None:
-        fn = _build(P, M, pick)
+        fn = _build(P, M, pick, root)
         if len(_BY_STRUCTURE) >= _CACHE_SIZE:
             _BY_STRUCTURE.pop(next(iter(_BY_STRUCTURE)))
         _BY_STRUCTURE[skey] = fn

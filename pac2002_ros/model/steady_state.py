@@ -173,6 +173,17 @@ _NCOL = 34  # 30 outputs + a, Mzphi, Mzphi_inf, processed alpha
 SPECIALIZE = True  # plain-float rows use the kernel compiled for the tyre (specialize.py)
 
 
+def compiled(P, M: Mode, root: str, pick: tuple[int, ...] | None = None):
+    """Return the kernel of formula function ``root`` for (P, M), compiled now (None: off).
+
+    For long-lived callers (a wheel of a transient model); see ``specialize.kernel``.
+    """
+    fn = None
+    for _ in range(specialize.WARMUP if SPECIALIZE else 0):
+        fn = specialize.kernel(P, M, pick, root)
+    return fn
+
+
 def _kernel(P, M: Mode, pick: tuple[int, ...] | None = None):
     """Return the plain-float solver for (P, M): the specialised kernel once warm.
 
@@ -449,9 +460,7 @@ def forces_solver(P, M: Mode):
     The per-tyre kernel is compiled now, so a long-lived caller (a wheel of a transient
     model) skips the per-call kernel look-up.
     """
-    kern = None
-    for _ in range(specialize.WARMUP if SPECIALIZE else 0):
-        kern = specialize.kernel(P, M, _FORCE_IDX)
+    kern = compiled(P, M, 'steady_state._solve', _FORCE_IDX)
     if kern is None:
         return functools.partial(forces_row, P, M)
     p = P.INFLPRES

@@ -94,3 +94,23 @@ def test_picked_kernel_equals_formula_code(tire, mode):
         Fz, k, a, g_, pt, vx, _p, om = row
         bound = row_fn(Fz, k, a, g_, pt, vx, om)
         assert bound == steady_state.forces_row(p, mode, Fz, k, a, g_, pt, vx, om)
+
+
+@pytest.mark.parametrize('tire', TIRES)
+def test_radius_and_slip_kernels_equal_formula_code(tire):
+    # the per-wheel kinematics of the transient models, compiled from the same source
+    from pac2002_ros.model.common import rolling_radius
+    from pac2002_ros.model.kinematics import wheel_slips
+
+    logging.disable(logging.WARNING)
+    p = read_tir(TIR / f'{tire}.tir')
+    M = Mode.transient(False)
+    radius = specialize._build(p, M, root='common.rolling_radius')
+    slips = specialize._build(p, M, root='kinematics.wheel_slips')
+    rng = np.random.default_rng(3)
+    for _ in range(200):
+        Fz, om, dpi = rng.uniform(0, 3 * p.FNOMIN), rng.uniform(-200, 200), rng.uniform(-.3, .3)
+        ref, got = rolling_radius(PY, p, Fz, om, dpi), radius(PY, p, Fz, om, dpi)
+        assert got == pytest.approx(ref, rel=1e-12, abs=1e-15)
+        u = (*rng.uniform(-40, 40, 3), *rng.uniform(-2, 2, 2), ref[0], rng.uniform(0, 1), 1.0)
+        assert slips(PY, *u) == pytest.approx(wheel_slips(PY, *u), rel=1e-12, abs=1e-15)

@@ -1,5 +1,6 @@
 """One wrench per wheel per step at the configured rate; QoS; frames; the slip layout."""
 
+import gc
 import time
 
 import numpy as np
@@ -7,6 +8,22 @@ import pytest
 from rclpy.qos import qos_profile_sensor_data
 
 WINDOW_S = 3.0
+
+
+@pytest.fixture(autouse=True)
+def _no_gc_pauses():
+    """Keep full garbage collections of the long test process out of the timed windows.
+
+    Late in the suite a gen-2 collection can stall the process for tens of ms, longer than
+    the node's MAX_BURST of steps, and the node then publishes only the last wrench of the
+    burst (by design); the rate tests measure the node, not the test process's heap.
+    """
+    gc.collect()
+    gc.freeze()
+    gc.disable()
+    yield
+    gc.enable()
+    gc.unfreeze()
 
 
 def stamps(probe, w):

@@ -18,6 +18,7 @@ with a weight that relaxes over the model's relaxation length, states kept.
 
 from __future__ import annotations
 
+import functools
 import math
 from typing import Any, NamedTuple
 
@@ -29,7 +30,7 @@ from pac2002_ros.model import backend
 from pac2002_ros.model.common import rolling_radius
 from pac2002_ros.model.kinematics import Slips, eps_gamma, wheel_slips
 from pac2002_ros.model.modes import Mode
-from pac2002_ros.model.steady_state import Forces, forces_row, forces_solver
+from pac2002_ros.model.steady_state import Forces, compiled, forces_row, forces_solver
 from pac2002_ros.model.transient.transition import Transition
 
 Array = npt.NDArray[np.float64]
@@ -113,14 +114,30 @@ class TireLaw:
         """Effective rolling radius Re and free radius R_omega [m] (E19-E21)."""
         return rolling_radius(backend.PY, P, Fz, omega, dpi)
 
+    def bind_radius(self, P, M: Mode):
+        """``radius`` with P bound: ``f(Fz, omega, dpi) -> (Re, R_omega)``.
+
+        The Magic Formula's is E19-E21 compiled for the tyre (specialize.py).
+        """
+        if type(self).radius is TireLaw.radius:
+            fn = compiled(P, M, 'common.rolling_radius')
+            if fn is not None:
+                return lambda Fz, omega, dpi: fn(backend.PY, P, Fz, omega, dpi)
+        radius = self.radius
+        return lambda Fz, omega, dpi: radius(P, Fz, omega, dpi)
+
 
 class WheelConst:
     """Per-wheel constants derived once from the parameters (rebuilt by ``set_params``)."""
 
-    def __init__(self, P, mode: Mode, row=None) -> None:
+    def __init__(self, P, mode: Mode, law: TireLaw | None = None) -> None:
         self.P = P
         self.M = mode
-        self.row = row                  # the law bound to (P, mode): TireLaw.bind
+        law = law if law is not None else TireLaw()
+        self.row = law.bind(P, mode)            # the law bound to (P, mode): TireLaw.bind
+        self.radius = law.bind_radius(P, mode)  # Re, R_omega (E19-E21)
+        fn = compiled(P, mode, 'kinematics.wheel_slips')
+        self.slips = functools.partial(fn or wheel_slips, backend.PY)   # E2-E8
         self.turn_slip = mode.turn_slip
         self.dpi = (P.INFLPRES - P.NOMPRES) / P.NOMPRES                 # E14 [B 4.E2b]
         self.VXLOW = P.VXLOW if P.VXLOW > 0.0 else 1.0                 # denominator guard [R]
@@ -258,7 +275,7 @@ class TransientModel:
         use = int(P.USE_MODE)
         ts = self._turn_slip or abs(use) == 25                          # spec §2.5, §5.3
         mode = Mode.transient(ts, self._preset).with_use_mode(use)
-        return WheelConst(P, mode, self.law.bind(P, mode))
+        return WheelConst(P, mode, self.law)
 
     def _columns(self, wheel: WheelState) -> list[list[float]]:
         if not isinstance(wheel, tuple) or len(wheel) != 6:
@@ -311,13 +328,13 @@ class TransientModel:
         P = c.P
         if Fz <= 0.0:                                                   # airborne (§5.2 reset)
             c.transition = None                                         # lands on the new road
-            Re, R_om = self.law.radius(P, 0.0, omega, c.dpi)
-            sl = wheel_slips(backend.PY, Vx, Vy, omega, yaw_rate, gamma, Re, 0.0, c.VXLOW)
+            Re, R_om = c.radius(0.0, omega, c.dpi)
+            sl = c.slips(Vx, Vy, omega, yaw_rate, gamma, Re, 0.0, c.VXLOW)
             return ((0.0, 0.0, 0.0, 0.0, 0.0, 0.0, sl.kappa, sl.alpha, sl.phit, 0.0, 0.0, Re,
                      R_om), self._initial_state(c))
         try:
-            Re, _ = self.law.radius(P, Fz, omega, c.dpi)
-            sl = wheel_slips(backend.PY, Vx, Vy, omega, yaw_rate, gamma, Re, eps_gamma(P, Fz),
+            Re, _ = c.radius(Fz, omega, c.dpi)
+            sl = c.slips(Vx, Vy, omega, yaw_rate, gamma, Re, eps_gamma(P, Fz),
                              c.VXLOW)
             (Fx, Fy, Mx, My, Mz, kt, at, Rl), state = self._update(c, self._state[i], dt, u, sl)
             ok = math.isfinite(Fx + Fy + Mx + My + Mz + kt + at + Rl + sl.kappa + sl.alpha
