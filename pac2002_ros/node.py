@@ -131,7 +131,7 @@ class TireNode(Node):
         self._out = WheelOutputs(cfg.frame_id)
         self._fz = [0.0] * n                # load given to the model this step [N]
         self._last_fxy = ([0.0] * n, [0.0] * n)  # Fx, Fy of the last step (E116 terms) [N]
-        # One WheelState for the node's life: its arrays are updated in place (zero-order hold).
+        # One WheelState for the node's life: its lists are updated in place (zero-order hold).
         wheel_state, tire_forces = _model_types()
         self._wheel = wheel_state(inp.Vx, inp.Vy, inp.omega, inp.yaw_rate, inp.gamma, self._fz)
         self._zero_rows = [(0.0,) * len(tire_forces._fields)] * n

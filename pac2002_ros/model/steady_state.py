@@ -470,6 +470,5 @@ def forces_solver(P, M: Mode):
             vals = kern(PY, P, M, Fz, kappa, alpha, gamma, phit, Vx, p, omega, phi)
         except (ValueError, OverflowError, ZeroDivisionError):
             return forces_row(P, M, Fz, kappa, alpha, gamma, phit, Vx, omega, phi)
-        s = sum(vals)
-        return vals if s - s == 0.0 else _finite(vals)
+        return _finite(vals)
     return row

@@ -130,10 +130,9 @@ class TireLaw:
 class WheelConst:
     """Per-wheel constants derived once from the parameters (rebuilt by ``set_params``)."""
 
-    def __init__(self, P, mode: Mode, law: TireLaw | None = None) -> None:
+    def __init__(self, P, mode: Mode, law: TireLaw) -> None:
         self.P = P
         self.M = mode
-        law = law if law is not None else TireLaw()
         self.row = law.bind(P, mode)            # the law bound to (P, mode): TireLaw.bind
         self.radius = law.bind_radius(P, mode)  # Re, R_omega (E19-E21)
         fn = compiled(P, mode, 'kinematics.wheel_slips')
