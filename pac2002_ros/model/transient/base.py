@@ -122,9 +122,8 @@ class TireLaw:
         if type(self).radius is TireLaw.radius:
             fn = compiled(P, M, 'common.rolling_radius')
             if fn is not None:
-                return lambda Fz, omega, dpi: fn(backend.PY, P, Fz, omega, dpi)
-        radius = self.radius
-        return lambda Fz, omega, dpi: radius(P, Fz, omega, dpi)
+                return functools.partial(fn, backend.PY, P)
+        return functools.partial(self.radius, P)
 
 
 class WheelConst:
