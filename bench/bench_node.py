@@ -80,9 +80,8 @@ def _serve_baseline(rate_hz: float) -> int:
         return cb
 
     for i, w in enumerate(WHEELS):
-        node.create_subscription(ros_io.TwistStamped, f'{w}/twist',
-                                 lambda data: ros_io.parse_twist(data), ros_io.INPUT_QOS,
-                                 raw=True)
+        node.create_subscription(ros_io.TwistStamped, f'{w}/twist', ros_io.parse_twist,
+                                 ros_io.INPUT_QOS, raw=True)
         node.create_subscription(ros_io.Float64, f'{w}/load', on_load(i), ros_io.INPUT_QOS,
                                  raw=True)
 

@@ -633,7 +633,7 @@ def _structure(P) -> tuple:
 
 
 def kernel(P, M, pick: tuple[int, ...] | None = None, root: str = 'steady_state._solve'):
-    """Specialised plain-float ``_solve`` for tyre ``P`` and mode ``M``, or None.
+    """Specialised plain-float formula function ``root`` for tyre ``P``, mode ``M``, or None.
 
     None until ``P`` has been used ``WARMUP`` times (one-off evaluations, e.g. inside a fit,
     never pay the ~50 ms compilation).  Kernels are shared by parameter sets that differ only

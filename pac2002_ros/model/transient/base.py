@@ -104,11 +104,7 @@ class TireLaw:
         """
         if type(self).row is TireLaw.row:
             return forces_solver(P, M)
-        row = self.row
-
-        def bound(Fz, kappa, alpha, gamma, phit, Vx, omega, phi=None):
-            return row(P, M, Fz, kappa, alpha, gamma, phit, Vx, omega, phi)
-        return bound
+        return functools.partial(self.row, P, M)
 
     def radius(self, P, Fz: float, omega: float, dpi: float) -> tuple[float, float]:
         """Effective rolling radius Re and free radius R_omega [m] (E19-E21)."""
