@@ -46,7 +46,6 @@ from pac2002_ros.ros_params import NodeConfig
 NODE_NAME = 'tire_node'
 EXECUTORS = ('events', 'single')
 WARN_PERIOD_S = 5.0          # throttle of the per-wheel input warnings [s] (steady time)
-MAX_BURST = ros_io.OUTPUT_QOS.depth   # most wrenches per wheel published by one callback
 SPIN_BATCH = 1000            # spin_once calls between two Context.ok() checks (node.spin)
 _NS = 1_000_000_000
 
@@ -145,10 +144,13 @@ class TireNode(Node):
         self._warned: dict[tuple[str, int], float] = {}
         self._pending: tuple[Any, NodeConfig, Any, Any] | None = None
         # counters: timer callbacks that stepped, model steps, wrench rounds published (one
-        # wrench per wheel each), rejected input messages, clamped clock gaps, clock jumps
-        # back, non-finite model outputs, failed model steps
-        self.stats = {'ticks': 0, 'steps': 0, 'published': 0, 'rejected': 0, 'clamped': 0,
-                      'jumps_back': 0, 'nonfinite': 0, 'errors': 0}
+        # wrench per wheel each), model steps of a clamped gap whose wrench was not published
+        # (only the gap's last one is), rejected input messages, clamped clock gaps, grid
+        # steps not integrated because a gap was clamped, clock jumps back, non-finite model
+        # outputs, failed model steps. Invariant: steps == published + unpublished.
+        self.stats = {'ticks': 0, 'steps': 0, 'published': 0, 'unpublished': 0,
+                      'rejected': 0, 'clamped': 0, 'skipped': 0, 'jumps_back': 0,
+                      'nonfinite': 0, 'errors': 0}
         self._wrench_pubs = []
         self._slip_pubs = []
         for i, w in enumerate(cfg.wheels):
@@ -370,17 +372,17 @@ class TireNode(Node):
             return
         n = max(1, (lag + h // 2) // h)
         n_max = max(1, round(self._cfg.max_catchup * _NS / h))
-        if n > n_max:
+        clamped = n > n_max
+        if clamped:
             self.stats['clamped'] += 1
+            self.stats['skipped'] += n - n_max
             self._warn('catchup', -1, f'clock advanced {lag / _NS:.6g} s since the last step '
                        f'(pause or time jump); integrating only {n_max * h / _NS:.6g} s')
             n, t = n_max, now - n_max * h
-        self._t_model_ns = t + n * h
         self._update_live(now)
         wheel = self._wheel
         dt = h / _NS
         step = self._step_rows
-        every = n <= MAX_BURST   # one wrench per step; after a long gap only the last
         try:
             for k in range(1, n + 1):
                 try:
@@ -389,14 +391,21 @@ class TireNode(Node):
                     if not self.context.ok():
                         return
                     rows = self._model_failed(err)
-                if every or k == n:
+                # one wrench per step (a late tick catches up with all of them); after a
+                # clamped gap (pause, time jump) only the last one
+                if not clamped or k == n:
                     self._publish(t + k * h, rows)
         except Exception:
             if self.context.ok():
                 raise
             return   # shutdown (SIGINT/SIGTERM) during the callback: publishing is over
-        self.stats['ticks'] += 1
-        self.stats['steps'] += n
+        stats = self.stats
+        stats['ticks'] += 1
+        stats['steps'] += n
+        if clamped:
+            stats['unpublished'] += n - 1
+        # committed last: whoever sees the model time also sees the steps that reached it
+        self._t_model_ns = t + n * h
 
     def _step_rows(self, dt: float, wheel: Any) -> list[tuple[float, ...]]:
         """One model step as per-wheel rows of the TireForces fields.

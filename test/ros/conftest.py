@@ -151,7 +151,7 @@ class Probe(Node):
         self.slips: dict[str, list[tuple[float, tuple[float, ...], str]]] = {
             w: [] for w in wheels}
         self.wrench_subs = [self.create_subscription(
-            WrenchStamped, f'{w}/wrench', self._on_wrench(w), 100) for w in wheels]
+            WrenchStamped, f'{w}/wrench', self._on_wrench(w), 1000) for w in wheels]
         self.slip_subs = [self.create_subscription(
             Float64MultiArray, f'{w}/slip', self._on_slip(w), qos_profile_sensor_data)
             for w in wheels]
