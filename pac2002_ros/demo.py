@@ -365,9 +365,9 @@ def summary_lines(demo: ManeuverDriver, stats: dict[str, int], rate_hz: float) -
 def _rolling_radius(P: Any) -> Any:
     """``Re(Fz, omega)`` [m] of the tire (E19-E21), for the maneuver's wheel spin."""
     from pac2002_ros.model import backend
-    from pac2002_ros.model.common import rolling_radius
+    from pac2002_ros.model.common import pressure_increment, rolling_radius
 
-    dpi = (P.INFLPRES - P.NOMPRES) / P.NOMPRES                          # E14 [B 4.E2b]
+    dpi = pressure_increment(backend.PY, P, P.INFLPRES)                 # E14 [B 4.E2b]
     return lambda Fz, omega: rolling_radius(backend.PY, P, Fz, omega, dpi)[0]
 
 
@@ -378,6 +378,8 @@ def _setup_env() -> None:
 
 
 def _parser() -> argparse.ArgumentParser:
+    from pac2002_ros.model.transient import MODELS
+
     p = argparse.ArgumentParser(
         prog='tire_demo', description='Tire node on 4 wheels (fl fr rl rr) fed by a '
         'braking-in-a-turn maneuver; prints a live table and a summary, saves a plot.')
@@ -386,7 +388,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument('--input-hz', type=float, default=100.0,
                    help='wheel-state publish rate [Hz] (100)')
     p.add_argument('--model', default='contact_mass',
-                   choices=('steady_state', 'stretched_string', 'contact_mass'),
+                   choices=tuple(MODELS),
                    help='transient_model (contact_mass)')
     p.add_argument('--tir', default='', help='tir_file (default: the packaged tire)')
     p.add_argument('--table-hz', type=float, default=4.0, help='console refresh rate (4)')

@@ -28,7 +28,10 @@ from rclpy.parameter import Parameter
 
 from pac2002_ros.errors import ParamError, TirError
 from pac2002_ros.model.keys import KEY_BY_NAME
+from pac2002_ros.model.modes import PRESETS
 from pac2002_ros.model.params import SCALING_NAMES, TireParams, check_scaling, read_tir
+from pac2002_ros.model.transient import MODELS
+from pac2002_ros.ros_io import OUTPUT_POINTS
 
 # Public parameter names (README "ROS 2 node").
 WHEELS = 'wheels'
@@ -46,9 +49,7 @@ MU = 'mu'                  # per wheel: '<W>.mu'
 FRAME_ID = 'frame_id'      # per wheel: '<W>.frame_id'
 VERTICAL = 'vertical'      # per wheel: '<W>.vertical'
 
-TRANSIENT_MODELS = ('steady_state', 'stretched_string', 'contact_mass')
-PRESETS = ('mfeval', 'pac2002')
-OUTPUT_POINTS = ('contact', 'wheel_center')
+TRANSIENT_MODELS = tuple(MODELS)   # names defined once: model.transient.MODELS
 VERTICAL_MODES = ('load', 'deflection')
 DEFAULT_WHEELS = ('wheel',)
 SCALING_MAX = 1000.0       # descriptor range of scaling.* (raised to the file value if larger)

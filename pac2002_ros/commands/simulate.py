@@ -13,6 +13,7 @@ import sys
 import numpy as np
 
 from pac2002_ros.errors import ModelInputError
+from pac2002_ros.model.modes import PRESETS
 from pac2002_ros.model.transient import MODELS
 from pac2002_ros.scenarios import (
     FX,
@@ -48,7 +49,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--plot', metavar='PNG', help='save the characteristic view (matplotlib)')
     parser.add_argument('--turn-slip', action=argparse.BooleanOptionalAction, default=None,
                         help='turn slip / parking torque (default: on for parking only)')
-    parser.add_argument('--preset', default='mfeval', choices=('mfeval', 'pac2002'),
+    parser.add_argument('--preset', default='mfeval', choices=PRESETS,
                         help='steady-state law flavour (spec §4)')
 
 

@@ -8,8 +8,9 @@ Every formula of the model is written once against a backend ``xp`` (STYLE §3.4
   tiny arrays). Python raises where numpy returns inf/nan, so ``div``, ``sqrt`` and ``acos``
   are guarded here to give the same IEEE results instead of raising.
 
-Both expose the same names: ``sin cos tan atan exp log10 sqrt acos abs sgn sgnp div where
-fmax fmin clip cos_atan``; ``cos_atan(x)`` is cos(atan(x)) computed as 1/sqrt(1 + x²), the
+Both expose the same names: ``sin cos tan atan atan2 exp log10 sqrt acos abs sgn sgnp div
+where fmax fmin clip cos_atan``; ``atan2(y, x)`` is the four-quadrant arc tangent of y/x
+(finite for any non-NaN input); ``cos_atan(x)`` is cos(atan(x)) computed as 1/sqrt(1 + x²), the
 same value (to round-off) at a fraction of the cost of two transcendental calls.
 ``sgn(0) = 0`` and ``sgnp(0) = +1`` (spec §0.2 sgn and sgn⁺).  ``where(c, a, b)`` evaluates
 both branches, so both must be safe.
@@ -121,16 +122,16 @@ def _np_clip(x, lo, hi):
 
 PY = SimpleNamespace(
     name='python',
-    sin=math.sin, cos=math.cos, tan=math.tan, atan=math.atan, exp=_py_exp, log10=_py_log10,
-    sqrt=_py_sqrt, acos=_py_acos, abs=abs, sgn=_py_sgn, sgnp=_py_sgnp, div=_py_div,
-    where=_py_where, fmax=_py_fmax, fmin=_py_fmin, clip=_py_clip, cos_atan=_py_cos_atan,
-    pi=math.pi,
+    sin=math.sin, cos=math.cos, tan=math.tan, atan=math.atan, atan2=math.atan2, exp=_py_exp,
+    log10=_py_log10, sqrt=_py_sqrt, acos=_py_acos, abs=abs, sgn=_py_sgn, sgnp=_py_sgnp,
+    div=_py_div, where=_py_where, fmax=_py_fmax, fmin=_py_fmin, clip=_py_clip,
+    cos_atan=_py_cos_atan, pi=math.pi,
 )
 
 NP = SimpleNamespace(
     name='numpy',
-    sin=np.sin, cos=np.cos, tan=np.tan, atan=np.arctan, exp=np.exp, log10=np.log10,
-    sqrt=np.sqrt, acos=np.arccos, abs=np.abs, sgn=np.sign, sgnp=_np_sgnp, div=np.divide,
-    where=np.where, fmax=np.fmax, fmin=np.fmin, clip=_np_clip, cos_atan=_np_cos_atan,
-    pi=math.pi,
+    sin=np.sin, cos=np.cos, tan=np.tan, atan=np.arctan, atan2=np.arctan2, exp=np.exp,
+    log10=np.log10, sqrt=np.sqrt, acos=np.arccos, abs=np.abs, sgn=np.sign, sgnp=_np_sgnp,
+    div=np.divide, where=np.where, fmax=np.fmax, fmin=np.fmin, clip=_np_clip,
+    cos_atan=_np_cos_atan, pi=math.pi,
 )

@@ -11,7 +11,7 @@ import math
 import numpy as np
 
 from pac2002_ros.model import backend
-from pac2002_ros.model.common import rolling_radius
+from pac2002_ros.model.common import TINY, pressure_increment, rolling_radius, vertical_stiffness
 
 
 def effective_rolling_radius(params, Fz, omega, p=None):
@@ -20,7 +20,7 @@ def effective_rolling_radius(params, Fz, omega, p=None):
     E19-E21 [P eq 1, 5, 7]; ``p`` [Pa] defaults to INFLPRES.  Floats or arrays.
     """
     p = params.INFLPRES if p is None else p
-    dpi = (p - params.NOMPRES) / params.NOMPRES                          # E14
+    dpi = pressure_increment(backend.PY, params, p)                      # E14
     if np.ndim(Fz) == 0 and np.ndim(omega) == 0 and np.ndim(p) == 0:
         return rolling_radius(backend.PY, params, float(Fz), float(omega), float(dpi))
     with np.errstate(all='ignore'):
@@ -40,7 +40,7 @@ def q_a(P):
 def contact_half_length(xp, P, uFz, dpi):
     """Half contact length a [m] (E111-E114) [M], with the bottoming cap (E112) [E]."""
     R0 = P.UNLOADED_RADIUS
-    NCz = P.VERTICAL_STIFFNESS * (1.0 + P.PFZ1 * dpi)                   # E111
+    NCz = vertical_stiffness(xp, P, dpi)                                # E111
     cap = (R0 - P.RIM_RADIUS - P.BOTTOM_OFFST) * NCz
     Fa = xp.where(R0 - uFz / NCz < P.RIM_RADIUS + P.BOTTOM_OFFST, cap, uFz)  # E112 [E]
     qa1, qa2 = q_a(P)                                                   # E113
@@ -58,6 +58,16 @@ def q_fz1(P) -> float:
     return math.sqrt(disc) if disc >= 0.0 else 0.0
 
 
+def speed_force_factor(xp, P, omega, Fx, Fy):
+    """Speed and horizontal-force factor of MF 6.1's load-deflection law (E116) [B A3.3].
+
+    ``1 + Q_V2·(R0/LONGVL)·|omega| - (Q_FCX·Fx/FNOMIN)² - (Q_FCY·Fy/FNOMIN)²`` [-].
+    """
+    fx, fy = P.Q_FCX * Fx / P.FNOMIN, P.Q_FCY * Fy / P.FNOMIN
+    return (1.0 + P.Q_V2 * (P.UNLOADED_RADIUS / P.LONGVL) * xp.abs(omega)
+            - fx * fx - fy * fy)                                        # E116 [B A3.3]
+
+
 def deflection(xp, P, Fz_R, R_omega, omega_out, Fx, Fy, dpi):
     """Deflection rho, loaded radius Rl [m] and vertical stiffness Cz [N/m] (E115-E118).
 
@@ -67,10 +77,9 @@ def deflection(xp, P, Fz_R, R_omega, omega_out, Fx, Fy, dpi):
     R0, FN = P.UNLOADED_RADIUS, P.FNOMIN
     Q_FZ2 = P.Q_FZ2
     Q_FZ1 = q_fz1(P)                                                    # E115 [P eq 4]
-    fx, fy = P.Q_FCX * Fx / FN, P.Q_FCY * Fy / FN
-    E = ((1.0 + P.Q_V2 * (R0 / P.LONGVL) * xp.abs(omega_out) - fx * fx - fy * fy)
-         * (1.0 + P.PFZ1 * dpi) * FN)                                   # E116 [B A3.3]
-    E = xp.where(xp.abs(E) < 1e-12, 1e-12, E)                           # guard [R]
+    E = speed_force_factor(xp, P, omega_out, Fx, Fy)                    # E116 [B A3.3]
+    E = E * (1.0 + P.PFZ1 * dpi) * FN
+    E = xp.where(xp.abs(E) < TINY, TINY, E)                             # guard [R]
     if Q_FZ2 != 0.0:
         disc = Q_FZ1 * Q_FZ1 + 4.0 * Q_FZ2 * Fz_R / E
         x = (-Q_FZ1 + xp.sqrt(xp.where(disc > 0.0, disc, 0.0))) / (2.0 * Q_FZ2)  # E117

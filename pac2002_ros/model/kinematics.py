@@ -27,12 +27,13 @@ PSIDOT_SIGN = +1 the parking loop of T1 would feed energy into the steering.
 
 from __future__ import annotations
 
-import math
 from typing import Any, NamedTuple
 
 import numpy as np
 
 from pac2002_ros.model import backend
+from pac2002_ros.model.common import fz0_prime, load_increment
+from pac2002_ros.model.turn_slip import eps_gamma, spin_bracket
 
 PSIDOT_SIGN = -1.0  # psidot of E7/E8/E141 (about the downward normal) = PSIDOT_SIGN·yaw_rate [R]
 
@@ -48,10 +49,11 @@ class Slips(NamedTuple):
     phi: Any     # spin [1/m] (E8)
 
 
-def eps_gamma(P, Fz):
-    """Camber reduction factor (E9 / E25) [S 58] [B 4.90] at load ``Fz`` [N]."""
-    Fz0p = P.LFZO * P.FNOMIN                                            # E12 [B 4.E1]
-    return P.PECP1 * (1.0 + P.PECP2 * (Fz - Fz0p) / Fz0p)               # E9 [S 58], dfz E13
+def eps_gamma_at_load(xp, P, Fz):
+    """Camber reduction factor εγ (E9 = E25) [S 58] [B 4.90] at load ``Fz`` [N]."""
+    Fz0p = fz0_prime(xp, P)                                             # E12 [B 4.E1]
+    dfz = load_increment(xp, Fz, Fz0p)                                  # E13 [B 4.E2a]
+    return eps_gamma(xp, P, dfz)                                        # E9 [S 58]
 
 
 def guarded_speed(xp, Vx, v_low):
@@ -91,27 +93,12 @@ def wheel_slips(xp, Vx, Vy, omega, yaw_rate, gamma, Re, eps_g, v_low) -> Slips:
     Vsy = Vy                                                            # E3 [S 9]
     Vd = guarded_speed(xp, Vx, v_low)
     kappa = -Vsx / Vd                                                   # E5 [S 11], §1.2
-    alpha = _atan2(xp, Vsy, xp.abs(Vx))                                 # E6 [S 12]
+    alpha = xp.atan2(Vsy, xp.abs(Vx))                                   # E6 [S 12]
     psidot = PSIDOT_SIGN * yaw_rate                                     # [R] see module doc
     phit = -psidot / Vd                                                 # E7 [S 13] [B 4.75]
-    phi = -(psidot - (1.0 - eps_g) * omega * xp.sin(gamma)) / Vd        # E8 [S 57] [B 4.76]
+    b = spin_bracket(xp, psidot, eps_g, omega, gamma)
+    phi = -b / Vd                                                       # E8 [S 57] [B 4.76]
     return Slips(Vsx, Vsy, kappa, alpha, phit, phi)
-
-
-def low_speed_alpha(xp, alpha, Vx, Vsy, v_low):
-    """Slip angle reduced near standstill: ``alpha·S/v_low`` when ``S = |Vx| + |Vsy| < v_low``.
-
-    MFeval's P9 reduction [E] (spec §3.2), used by the steady-state model so that a creeping
-    wheel does not jump to the sliding force: the force then grows with the slip speed.
-    """
-    S = xp.abs(Vx) + xp.abs(Vsy)                                        # P9 [E]
-    return xp.where(S < v_low, alpha * S / v_low, alpha)
-
-
-def _atan2(xp, y, x):
-    if xp is backend.PY:
-        return math.atan2(y, x)
-    return np.arctan2(y, x)
 
 
 def slips(Vx, Vy, omega, yaw_rate, gamma, Re, eps_g=0.0, v_low=1.0) -> Slips:

@@ -27,6 +27,20 @@ class Spin(NamedTuple):
 NO_SPIN = Spin(0.0, 0.0, 1.0, 1.0, 1.0, 1.0, 1.0)
 
 
+def eps_gamma(xp, P, dfz):
+    """Camber reduction factor εγ = PECP1·(1 + PECP2·dfz) (E25 = E9) [B 4.90] [S 58]."""
+    return P.PECP1 * (1.0 + P.PECP2 * dfz)                              # E25 [B 4.90] [S 58]
+
+
+def spin_bracket(xp, psidot, eps_g, omega, gamma):
+    """Spin rate of the contact patch ``psidot - (1 - εγ)·Omega·sin(gamma)`` [rad/s].
+
+    The numerator of E8 / E29 and the forcing of E141 [B 4.76] [S 57]; ``psidot`` turns about
+    the downward road normal (kinematics.PSIDOT_SIGN).
+    """
+    return psidot - (1.0 - eps_g) * omega * xp.sin(gamma)               # E8, E29, E141
+
+
 def spin(xp, P, M, pre, omega, phi=None) -> Spin:
     """Spin phi (E25-E29) and zeta1, zeta2, zeta3, zeta5, zeta6 (E30-E31, E41-E43, E61, E66).
 
@@ -34,13 +48,14 @@ def spin(xp, P, M, pre, omega, phi=None) -> Spin:
     """
     R0 = P.UNLOADED_RADIUS
     dfz, Vcx, alpha, gamma = pre.dfz, pre.Vcx, pre.alpha, pre.gamma
-    eps_gamma = P.PECP1 * (1.0 + P.PECP2 * dfz)                          # E25 [B 4.90] [S 58]
+    eps_g = eps_gamma(xp, P, dfz)                                       # E25 [B 4.90] [S 58]
     if phi is None:
         Vsyt = -xp.tan(alpha) * xp.abs(Vcx)                             # E26
         V = xp.sqrt(Vcx * Vcx + Vsyt * Vsyt)
         Vct = xp.where(xp.abs(Vcx) < P.VXLOW, P.VXLOW * xp.sgnp(Vcx), V)  # E27 [B p.184] [M]
         psidot = -pre.phit * Vct                                        # E28 [B 4.75]
-        phi = (psidot - (1.0 - eps_gamma) * omega * xp.sin(gamma)) / Vct  # E29 [B 4.76]
+        b = spin_bracket(xp, psidot, eps_g, omega, gamma)
+        phi = b / Vct                                                   # E29 [B 4.76]
     # zeta2/zeta3 argument: spin (mfeval) or turn slip phit (pac2002 preset, §4 #5, [S 63-65])
     phi23 = pre.phit if M.zeta23_phit else phi
     Bxphi = P.PDXP1 * (1.0 + P.PDXP2 * dfz) * xp.cos_atan(P.PDXP3 * pre.kappa)  # E30 [B 4.106]
@@ -51,7 +66,7 @@ def spin(xp, P, M, pre, omega, phi=None) -> Spin:
     zeta2 = xp.cos_atan(Byphi * (r + P.PDYP4 * xp.sqrt(r)))         # E43 [B 4.77] [S 63]
     zeta5 = xp.cos_atan(P.QDTP1 * R0 * phi)                         # E61 [B 4.91] [S 71]
     zeta6 = xp.cos_atan(P.QBRP1 * R0 * phi)                         # E66 [B 4.102] [S 76]
-    return Spin(phi, eps_gamma, zeta1, zeta2, zeta3, zeta5, zeta6)
+    return Spin(phi, eps_g, zeta1, zeta2, zeta3, zeta5, zeta6)
 
 
 class SpinMoment(NamedTuple):

@@ -20,7 +20,8 @@ A simulator can send the load itself or the tyre deflection rho = R0 - Rl [m] (E
   without a table, ``BOTTOM_STIFF·max(rho - (R0 - RIM_RADIUS - BOTTOM_OFFST), 0)`` (the MF 6.1
   bottoming law, BOTTOM_* defaults of spec §2.6) [R].
 
-numpy only (no scipy): floats in give floats out, arrays give arrays.
+numpy only (no scipy): floats in give floats out, arrays give arrays; the formulas go through
+the math backend (``backend.PY`` for floats, ``backend.NP`` when any input is an array).
 """
 
 from __future__ import annotations
@@ -28,14 +29,14 @@ from __future__ import annotations
 from bisect import bisect_right
 import itertools
 import math
-from typing import Any
 
 import numpy as np
 
 from pac2002_ros.errors import ModelInputError
-from pac2002_ros.model.extras import q_fz1
-
-PRESETS = ('mfeval', 'pac2002')
+from pac2002_ros.model import backend
+from pac2002_ros.model.common import pressure_increment
+from pac2002_ros.model.extras import q_fz1, speed_force_factor
+from pac2002_ros.model.modes import PRESETS
 
 
 class MonotoneCubic:
@@ -152,7 +153,7 @@ class VerticalModel:
         bottom = tuple(getattr(P, 'BOTTOMING_CURVE', ()) or ())
         self.bottom_curve = _curve(bottom, 'BOTTOMING_CURVE', P) if bottom else None
         self.rho_bottom = P.UNLOADED_RADIUS - P.RIM_RADIUS - P.BOTTOM_OFFST  # [R] MF 6.1 law
-        dpi = (P.INFLPRES - P.NOMPRES) / P.NOMPRES                      # E14 [B 4.E2b]
+        dpi = pressure_increment(backend.PY, P, P.INFLPRES)             # E14 [B 4.E2b]
         self.dpi = dpi
         k = P.VERTICAL_STIFFNESS * P.UNLOADED_RADIUS / P.FNOMIN
         if preset == 'pac2002':
@@ -172,18 +173,17 @@ class VerticalModel:
         if self.preset == 'pac2002':
             g2 = gamma * gamma
             return (self.q1 * x + self.q2 * x * x + self.params.QFZ3 * g2 * x) * self.scale
-        P = self.params
-        fx, fy = P.Q_FCX * Fx / P.FNOMIN, P.Q_FCY * Fy / P.FNOMIN
-        E = (1.0 + P.Q_V2 * (self.R0 / P.LONGVL) * _abs(omega) - fx * fx - fy * fy)  # E116
+        E = speed_force_factor(_xp(omega, Fx, Fy), self.params, omega, Fx, Fy)  # E116
         return (self.q2 * x * x + self.q1 * x) * E * self.scale         # E117 (Fz of x)
 
     def bottoming(self, rho):
         """Rim-contact load [N] (>= 0): [BOTTOMING_CURVE] or the BOTTOM_STIFF law [R]."""
+        xp = _xp(rho)
         if self.bottom_curve is not None:
             f = self.bottom_curve(rho)
             first = self.bottom_curve.x[0]
-            return _where(rho < first, 0.0, _fmax(f, 0.0))
-        return self.params.BOTTOM_STIFF * _fmax(rho - self.rho_bottom, 0.0)
+            return xp.where(rho < first, 0.0, xp.fmax(f, 0.0))
+        return self.params.BOTTOM_STIFF * xp.fmax(rho - self.rho_bottom, 0.0)
 
     def force(self, rho, rho_dot=0.0, gamma=0.0, omega=0.0, Fx=0.0, Fy=0.0):
         """Vertical load Fz >= 0 [N].
@@ -208,8 +208,9 @@ class VerticalModel:
         """
         Fz = (self.elastic(rho, gamma, omega, Fx, Fy) + self.damping * rho_dot
               + self.bottoming(rho))
-        Fz = _where(rho > 0.0, Fz, 0.0)                                 # no contact, no load
-        Fz = _fmax(Fz, 0.0)                                             # the road only pushes
+        xp = _xp(Fz, rho)
+        Fz = xp.where(rho > 0.0, Fz, 0.0)                               # no contact, no load
+        Fz = xp.fmax(Fz, 0.0)                                           # the road only pushes
         if np.ndim(Fz) == 0:
             return float(Fz) if math.isfinite(Fz) else 0.0
         return np.where(np.isfinite(Fz), Fz, 0.0)
@@ -250,18 +251,6 @@ def _curve(table, name: str, P) -> MonotoneCubic:
         raise ModelInputError(f'{src}: [{name}]: {err}') from None
 
 
-def _abs(x: Any):
-    """Abs for floats and arrays."""
-    return abs(x) if np.ndim(x) == 0 else np.abs(x)
-
-
-def _fmax(a, b):
-    if np.ndim(a) == 0 and np.ndim(b) == 0:
-        return a if a >= b else b
-    return np.fmax(a, b)
-
-
-def _where(c, a, b):
-    if np.ndim(c) == 0:
-        return a if c else b
-    return np.where(c, a, b)
+def _xp(*values):
+    """Return the math backend for ``values``: PY if all are scalars, else NP."""
+    return backend.PY if all(np.ndim(v) == 0 for v in values) else backend.NP

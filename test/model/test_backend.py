@@ -64,3 +64,16 @@ def test_python_div_is_ieee():
     assert math.isnan(backend.PY.sqrt(-1.0))
     assert math.isnan(backend.PY.acos(1.5))
     assert backend.PY.fmax(math.nan, 0.0) == 0.0
+
+
+def test_both_backends_expose_the_same_names():
+    assert set(vars(backend.PY)) - {'name'} == set(vars(backend.NP)) - {'name'}
+
+
+@pytest.mark.parametrize(('y', 'x'), [(1.0, 0.0), (-1.0, 0.0), (0.0, 0.0), (1.0, -1.0),
+                                      (-2.0, -1.0), (0.3, 4.0), (math.inf, 1.0)])
+def test_atan2_is_four_quadrant_on_both_backends(y, x):
+    want = math.atan2(y, x)                 # the C library's quadrant rules, ±π/2 on the axis
+    assert backend.PY.atan2(y, x) == want
+    assert float(backend.NP.atan2(np.float64(y), np.float64(x))) == pytest.approx(want,
+                                                                                   rel=1e-15)

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from pac2002_ros.model import steady_state
+from pac2002_ros.model.modes import PRESETS
 from pac2002_ros.model.params import read_tir
 from pac2002_ros.model.steady_state import evaluate
 
@@ -20,7 +21,6 @@ TIR = Path(__file__).resolve().parents[1] / 'data' / 'tir'
 TIRES = ('335_65R22_5_G275MSA_60psi', 'HMMWV_Pac02Tire', 'MagicFormula52_Parameters',
          'mf_185_80R14', 'pac2002_235_60R16', 'suv_Pac02Tire')
 MODES = (111, 121, 211, 221, 112, 122, 212, 222)
-PRESETS = ('mfeval', 'pac2002')
 
 # coefficients that make the tyre asymmetric (spec §1.5 list, plus the longitudinal ones)
 ODD_LATERAL = ('RHX1', 'PHY1', 'PHY2', 'PVY1', 'PVY2', 'PEY3', 'RBY3', 'RVY1', 'RVY2', 'QSX1',

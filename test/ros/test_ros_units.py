@@ -12,7 +12,9 @@ from rclpy.parameter import Parameter
 
 from pac2002_ros import ros_io, ros_params
 from pac2002_ros.errors import ParamError
+from pac2002_ros.model.modes import PRESETS
 from pac2002_ros.model.params import SCALING_NAMES, read_tir
+from pac2002_ros.model.transient import MODELS
 from pac2002_ros.resources import default_tir_path
 
 # The list: every one of these must be a live parameter.
@@ -33,7 +35,9 @@ def test_public_names():
     names = {s.name for s in ros_params.GLOBAL_SPECS}
     assert {'tir_file', 'transient_model', 'turn_slip', 'rate_hz', 'input_timeout',
             'preset', 'output_point'} <= names
-    assert ros_params.TRANSIENT_MODELS == ('steady_state', 'stretched_string', 'contact_mass')
+    assert ros_params.TRANSIENT_MODELS == tuple(MODELS)
+    assert ros_params.PRESETS is PRESETS
+    assert ros_params.OUTPUT_POINTS is ros_io.OUTPUT_POINTS
 
 
 def test_qos_matches_both_publisher_kinds():

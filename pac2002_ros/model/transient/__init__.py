@@ -8,6 +8,8 @@
 
 from __future__ import annotations
 
+import inspect
+
 from pac2002_ros.errors import ModelInputError
 from pac2002_ros.model.transient.base import TireForces, TireLaw, TransientModel, WheelState
 from pac2002_ros.model.transient.contact_mass import ContactMass
@@ -15,10 +17,8 @@ from pac2002_ros.model.transient.steady import SteadyState
 from pac2002_ros.model.transient.stretched_string import StretchedString
 
 MODELS: dict[str, type[TransientModel]] = {
-    'steady_state': SteadyState,
-    'stretched_string': StretchedString,
-    'contact_mass': ContactMass,
-}
+    cls.name: cls for cls in (SteadyState, StretchedString, ContactMass)}
+"""Model name -> class; each name is spelled once, as the class's ``name``."""
 
 
 def make_model(name: str, params, n_wheels: int = 1, turn_slip: bool = False,
@@ -50,10 +50,18 @@ def make_model(name: str, params, n_wheels: int = 1, turn_slip: bool = False,
         cls = MODELS[name]
     except (KeyError, TypeError):
         raise ModelInputError(f'unknown model {name!r}; choose one of {sorted(MODELS)}') from None
-    try:
-        return cls(params, n_wheels, turn_slip, preset, **options)
-    except TypeError as err:
-        raise ModelInputError(f'model {name!r}: {err}') from None
+    known = _options(cls)
+    unknown = sorted(set(options) - known)
+    if unknown:
+        raise ModelInputError(f'model {name!r}: unknown option(s) {unknown}; '
+                              f'choose from {sorted(known)}')
+    return cls(params, n_wheels, turn_slip, preset, **options)
+
+
+def _options(cls: type[TransientModel]) -> set[str]:
+    """Keyword-only options of the model class ``cls`` (``law``, ``damping_ratio``, ...)."""
+    sig = inspect.signature(cls.__init__)
+    return {n for n, p in sig.parameters.items() if p.kind is inspect.Parameter.KEYWORD_ONLY}
 
 
 def model_for_use_mode(use_mode: int) -> str:
@@ -62,7 +70,7 @@ def model_for_use_mode(use_mode: int) -> str:
     11-14: stretched string, 21-25: contact mass, anything else: steady state.
     """
     tens = abs(int(use_mode)) // 10 % 10
-    return {1: 'stretched_string', 2: 'contact_mass'}.get(tens, 'steady_state')
+    return {1: StretchedString.name, 2: ContactMass.name}.get(tens, SteadyState.name)
 
 
 __all__ = ['MODELS', 'ContactMass', 'SteadyState', 'StretchedString', 'TireForces', 'TireLaw',

@@ -27,8 +27,8 @@ import numpy.typing as npt
 
 from pac2002_ros.errors import ModelInputError
 from pac2002_ros.model import backend
-from pac2002_ros.model.common import rolling_radius
-from pac2002_ros.model.kinematics import Slips, eps_gamma, wheel_slips
+from pac2002_ros.model.common import pressure_increment, rolling_radius
+from pac2002_ros.model.kinematics import Slips, eps_gamma_at_load, wheel_slips
 from pac2002_ros.model.modes import Mode
 from pac2002_ros.model.steady_state import Forces, compiled, forces_row, forces_solver
 from pac2002_ros.model.transient.transition import Transition
@@ -133,7 +133,7 @@ class WheelConst:
         fn = compiled(P, mode, 'kinematics.wheel_slips')
         self.slips = functools.partial(fn or wheel_slips, backend.PY)   # E2-E8
         self.turn_slip = mode.turn_slip
-        self.dpi = (P.INFLPRES - P.NOMPRES) / P.NOMPRES                 # E14 [B 4.E2b]
+        self.dpi = pressure_increment(backend.PY, P, P.INFLPRES)        # E14 [B 4.E2b]
         self.VXLOW = P.VXLOW if P.VXLOW > 0.0 else 1.0                 # denominator guard [R]
         self.R0 = P.UNLOADED_RADIUS
         self.transition: Transition | None = None    # blend from the previous parameters
@@ -328,8 +328,8 @@ class TransientModel:
                      R_om), self._initial_state(c))
         try:
             Re, _ = c.radius(Fz, omega, c.dpi)
-            sl = c.slips(Vx, Vy, omega, yaw_rate, gamma, Re, eps_gamma(P, Fz),
-                             c.VXLOW)
+            eps_g = eps_gamma_at_load(backend.PY, P, Fz)                # E9
+            sl = c.slips(Vx, Vy, omega, yaw_rate, gamma, Re, eps_g, c.VXLOW)
             (Fx, Fy, Mx, My, Mz, kt, at, Rl), state = self._update(c, self._state[i], dt, u, sl)
             ok = math.isfinite(Fx + Fy + Mx + My + Mz + kt + at + Rl + sl.kappa + sl.alpha
                                + sl.phit + Re)

@@ -57,8 +57,10 @@ from __future__ import annotations
 import math
 
 from pac2002_ros.errors import ModelInputError
+from pac2002_ros.model import backend
+from pac2002_ros.model.common import TINY, fz0_prime, load_increment
 from pac2002_ros.model.extras import carcass_stiffness
-from pac2002_ros.model.kinematics import eps_gamma
+from pac2002_ros.model.kinematics import eps_gamma_at_load
 from pac2002_ros.model.transient.base import (
     I_A,
     I_FX,
@@ -88,7 +90,6 @@ A_MIN = 1e-3        # floor of the half contact length in the body parameters [m
 C_MIN = 1.0         # floor of the carcass stiffnesses [N/m] [R]
 SIGC_FLOOR = 0.05   # sigma_c >= 0.05·a in full sliding (spec §5.2 guard)
 KAPPA_DEN_MIN = 0.05  # |1 + kappa'| >= 0.05 in xi (spec §5.2 guard)
-TINY = 1e-12
 SLIP_LIN = 0.02     # below this |slip| the slip-force slope is the initial stiffness [R]
 SLOPE_FLOOR = 1e-3  # slope >= 1e-3 x the initial stiffness in the linearisation [R]
 
@@ -151,7 +152,7 @@ class ContactMass(TransientModel):
         else:
             c.m_tyre = M_TYRE_DEFAULT
         c.m_tyre = c.m_tyre if c.m_tyre > 0.0 else M_TYRE_DEFAULT
-        c.Fz0p = P.LFZO * P.FNOMIN                                      # E12
+        c.Fz0p = fz0_prime(backend.PY, P)                               # E12
         c.m_per_a = c.m_tyre * 2.0 / (2.0 * math.pi * c.R0)             # m_c = m_per_a·a
         c.W2 = P.WIDTH * P.WIDTH
         return c
@@ -188,7 +189,7 @@ class ContactMass(TransientModel):
         Kxk = -Kxk if Kxk < 0.0 else Kxk
         aKya = -Kya if Kya < 0.0 else Kya
         if c.cx_file or c.cy_file:
-            dfz = (Fz - c.Fz0p) / c.Fz0p                                 # E13
+            dfz = load_increment(backend.PY, Fz, c.Fz0p)                 # E13
             Cx_f, Cy_f = carcass_stiffness(P, dfz, c.dpi)               # E119 [P 17, 18]
         if c.cx_file:
             cx = Cx_f
@@ -296,7 +297,8 @@ class ContactMass(TransientModel):
         k = SLIP_MAX if k > SLIP_MAX else (-SLIP_MAX if k < -SLIP_MAX else k)  # bound [R]
         q = SLIP_MAX if q > SLIP_MAX else (-SLIP_MAX if q < -SLIP_MAX else q)
         if c.turn_slip:                                                 # sigma_phi = sigma_c
-            b = spin_forcing(yaw_rate, omega, gamma, eps_gamma(c.P, Fz), Vx)  # E141
+            eps_g = eps_gamma_at_load(backend.PY, c.P, Fz)              # E9
+            b = spin_forcing(yaw_rate, omega, gamma, eps_g, Vx)         # E141
             phiM = advance_spin(phiM, b, w, sc, h, Mzphi, Mzphi_inf, c.VXLOW, c.R0)
         if c.transition is not None:        # road change: tread + carcass length [R] §6 T4
             self._advance_transition(c, h, Vx, sc + abs(Kxk) / cx, sc + abs(Kya) / cy)

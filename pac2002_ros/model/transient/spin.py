@@ -9,10 +9,11 @@ from __future__ import annotations
 
 import math
 
+from pac2002_ros.model import backend
 from pac2002_ros.model.kinematics import PSIDOT_SIGN
+from pac2002_ros.model.turn_slip import MZPHI_INF_MIN, spin_bracket
 
 SPIN_R0_MAX = 1e3   # state bound |phi_M|·R0 <= 1e3 (finite under any input; §5 "finite") [R]
-MZPHI_INF_FLOOR = 1e-6  # Mzphi_inf >= 1e-6 in the saturation ratio (spec §5.3 guard)
 X_SMALL = 1e-9      # below this lambda·dt the exponential update uses its 2-term series
 
 
@@ -35,7 +36,7 @@ def spin_forcing(yaw_rate: float, omega: float, gamma: float, eps_g: float, Vx: 
     """
     s = -1.0 if Vx < 0.0 else 1.0                                       # sgn⁺ (§0.2) [R]
     psidot = PSIDOT_SIGN * yaw_rate                                     # [R] kinematics.py
-    return -(psidot - (1.0 - eps_g) * omega * math.sin(gamma)) * s      # E141 [S 57]
+    return -spin_bracket(backend.PY, psidot, eps_g, omega, gamma) * s   # E141 [S 57]
 
 
 def low_speed_weight(w: float, VXLOW: float) -> float:
@@ -76,7 +77,7 @@ def advance_spin(phiM: float, b: float, w: float, sigma: float, dt: float, Mzphi
     rate_bar = (b - w * phiM) / sigma                                   # E141 (unsaturated)
     same = (phiM > 0.0 and rate_bar > 0.0) or (phiM < 0.0 and rate_bar < 0.0)
     p = low_speed_weight(w, VXLOW) if same else 0.0                     # E142 loading rule
-    ratio = Mzphi / max(Mzphi_inf, MZPHI_INF_FLOOR)
+    ratio = Mzphi / max(Mzphi_inf, MZPHI_INF_MIN)                       # guard §5.3
     g = 1.0 - p * ratio * ratio                                         # E142 [S 79]
     if g < 0.0:
         g = 0.0                                                         # guard §5.3

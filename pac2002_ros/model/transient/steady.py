@@ -9,7 +9,7 @@ constant inputs converges exactly to this model for |Vx| >= VXLOW.
 from __future__ import annotations
 
 from pac2002_ros.model import backend
-from pac2002_ros.model.kinematics import low_speed_alpha
+from pac2002_ros.model.common import low_speed_alpha
 from pac2002_ros.model.transient.base import (
     I_FX,
     I_FY,

@@ -28,7 +28,8 @@ from __future__ import annotations
 import math
 
 from pac2002_ros.model import backend
-from pac2002_ros.model.kinematics import eps_gamma, low_speed_alpha
+from pac2002_ros.model.common import low_speed_alpha
+from pac2002_ros.model.kinematics import eps_gamma_at_load
 from pac2002_ros.model.transient.base import (
     I_FX,
     I_FY,
@@ -103,7 +104,8 @@ class StretchedString(TransientModel):
             alpha_t = low_speed_alpha(backend.PY, sl.alpha, Vx, sl.Vsy, c.VXLOW)  # [R]
         if c.turn_slip:
             if sa >= SIGMA_MIN:                                         # sigma_phi = sigma_alpha
-                b = spin_forcing(yaw_rate, omega, gamma, eps_gamma(P, Fz), Vx)  # E141
+                eps_g = eps_gamma_at_load(backend.PY, P, Fz)            # E9
+                b = spin_forcing(yaw_rate, omega, gamma, eps_g, Vx)     # E141
                 phiM = advance_spin(phiM, b, w, sa, dt, Mzphi, Mzphi_inf, c.VXLOW, c.R0)
             else:
                 phiM = sl.phi

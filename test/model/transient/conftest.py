@@ -1,36 +1,11 @@
-"""Shared helpers of the transient-model tests: tyre files and a linear stand-in law."""
+"""Shared helpers of the transient-model tests: a linear stand-in law (tyres: ../conftest.py)."""
 
-import functools
-import logging
 import math
-from pathlib import Path
 
 import pytest
 
-from pac2002_ros.model.params import read_tir
 from pac2002_ros.model.steady_state import Forces
 from pac2002_ros.model.transient import TireLaw
-
-TIR = Path(__file__).resolve().parents[2] / 'data' / 'tir'
-TIRES = ('pac2002_235_60R16', 'HMMWV_Pac02Tire')
-
-
-@functools.cache
-def tire(name: str):
-    logging.getLogger('pac2002_ros').setLevel(logging.ERROR)
-    return read_tir(TIR / f'{name}.tir')
-
-
-@pytest.fixture(params=TIRES)
-def params(request):
-    """Each shared tyre in turn."""
-    return tire(request.param)
-
-
-@pytest.fixture
-def load_tire():
-    """Function name -> TireParams (cached)."""
-    return tire
 
 
 @pytest.fixture

@@ -17,6 +17,7 @@ from pac2002_ros.model.transient import (
 
 def test_names_and_fields():
     assert set(MODELS) == {'steady_state', 'stretched_string', 'contact_mass'}
+    assert all(cls.name == name for name, cls in MODELS.items())
     assert WheelState._fields == ('Vx', 'Vy', 'omega', 'yaw_rate', 'gamma', 'Fz')
     assert TireForces._fields == ('Fx', 'Fy', 'Fz', 'Mx', 'My', 'Mz', 'kappa', 'alpha', 'phit',
                                   'kappa_t', 'alpha_t', 'Re', 'Rl')
@@ -60,13 +61,24 @@ def test_make_model_errors(params):
         make_model('steady_state', [params, params], n_wheels=3)
     with pytest.raises(ModelInputError, match='preset'):
         make_model('steady_state', params, preset='adams')
-    with pytest.raises(ModelInputError):
+    with pytest.raises(ModelInputError, match='low_speed_damping'):
         make_model('steady_state', params, low_speed_damping=True)
     with pytest.raises(ModelInputError, match='damping_ratio'):
         make_model('contact_mass', params, damping_ratio=-1.0)
     m = make_model('steady_state', params)
     with pytest.raises(ModelInputError, match='wheel index'):
         m.set_params(1, params)
+
+
+def test_make_model_does_not_hide_programming_errors(params, monkeypatch):
+    """Only the inputs make_model validates become ModelInputError; a TypeError raised inside
+    a model's constructor (a bug) propagates as it is."""
+    def broken(self, *args, **kwargs):
+        raise TypeError('bug inside the model')
+
+    monkeypatch.setattr(MODELS['steady_state'], '__init__', broken)
+    with pytest.raises(TypeError, match='bug inside'):
+        make_model('steady_state', params)
 
 
 def test_per_wheel_params_and_use_mode_25(params):

@@ -6,15 +6,16 @@ import numpy as np
 import pytest
 
 from pac2002_ros.model import backend
+from pac2002_ros.model.common import low_speed_alpha
 from pac2002_ros.model.kinematics import (
     PSIDOT_SIGN,
-    eps_gamma,
+    eps_gamma_at_load,
     guarded_speed,
-    low_speed_alpha,
     slips,
     wheel_slips,
 )
 from pac2002_ros.model.transient import WheelState, make_model
+from pac2002_ros.model.turn_slip import eps_gamma
 
 PY = backend.PY
 RE = 0.3
@@ -97,7 +98,8 @@ def test_spin_moment_opposes_yaw(load_tire):
 def test_eps_gamma():
     class P:
         LFZO, FNOMIN, PECP1, PECP2 = 1.0, 4000.0, 0.5, 0.2
-    assert eps_gamma(P, 6000.0) == pytest.approx(0.5 * (1 + 0.2 * 0.5))   # E9
+    assert eps_gamma_at_load(PY, P, 6000.0) == pytest.approx(0.5 * (1 + 0.2 * 0.5))   # E9
+    assert eps_gamma_at_load(PY, P, 6000.0) == eps_gamma(PY, P, 0.5)        # one formula: E25
 
 
 def test_array_version_matches_scalar():
