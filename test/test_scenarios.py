@@ -2,18 +2,23 @@
 
 Deviations from the letter of spec §6, each measured and explained where it is tested:
 
-* T1 (a), (b): E141-E142 carry the offset left by the start-up transient through each turning
-  point multiplied by the saturation factor 1 - (Mz/Mzphi_inf)^2 there, so the loop-to-loop
-  change shrinks by (1 - r^2)^2 per cycle, r = max|Mz|/Mzphi_inf (0.06 for pac2002_235_60R16,
-  0.04 for suv/mf_185, 0.60 for the HMMWV, whose loop reaches only r = 0.48); cycle 2 -> 3
-  still changes by 2.1 / 1.3 / 1.3 / 1.4 % (pac2002 / HMMWV / suv / mf_185).  The criteria
-  are checked on the last cycles of an 8-cycle run, and the decay law itself is tested.
-* T3 (a), (b): a relaxation model lags a sweep; near 0° and 180° (x > 75°) the lag gives a
-  hysteresis of ~2·sigma·(dalpha/ds)·dF/dalpha, inherent to the model (2.1 % of max|Mz| at
-  x = 80° for the HMMWV contact mass), so symmetry is checked for |x| <= 75°.  The stretched
-  string's Mz also lags near 90°, where sigma_alpha per metre rolled means a long lag in
-  alpha_g (xfail with the measured values; the asymmetry is shown to be E123's own); the
-  contact mass needs combined-slip weights G >= 0 (see ``_gxa_negative``).
+* T1 (a) as revised in spec §6: E141-E142 carry the offset left by the start-up transient
+  through each turning point multiplied by the saturation factor 1 - (Mz/Mzphi_inf)^2 there,
+  so the loop-to-loop change shrinks by (1 - r^2)^2 per cycle, r = max|Mz|/Mzphi_inf (0.06
+  for pac2002_235_60R16, 0.04 for suv/mf_185, 0.60 for the HMMWV, whose loop reaches only
+  r = 0.48); cycle 2 -> 3 still changes by 2.1 / 1.3 / 1.3 / 1.4 % (pac2002 / HMMWV / suv /
+  mf_185), cycle 3 -> 4 by 0.12 / 0.78 / 0.06 / 0.06 %.  (a) is checked from cycle 3 on in
+  the 4-cycle set-up of the spec, the decay law itself is tested, and (b) is checked on the
+  last cycle of an 8-cycle run (on cycle 4 the HMMWV's remaining start-up memory still makes
+  2.07 %).
+* T3 (a), (b) as revised in spec §6: a relaxation model lags a sweep.  Near 0° and 180°
+  the lag is a time delay of about sigma/V (tested as a delay for the stretched string);
+  near 90° E123 relaxes per metre rolled while the wheel rolls little, so the stretched
+  string's Mz is point-symmetric within 8 % (|x| <= 30°, 20 s sweep) and the asymmetry
+  shrinks as the square root of the sweep rate (6.5 / 3.3 / 1.7 % at 20 / 80 / 320 s,
+  pac2002); the asymmetry is shown to be E123's own.  The contact mass meets the 2 % of (b)
+  even for |x| <= 75° (checked there), but needs combined-slip weights G >= 0 (see
+  ``_gxa_negative``).
 * T4 (b): sigma_eff of the contact mass contains sigma_c, which falls with the friction step;
   the bounds use its extremes 0.05·a and a.
 * T5 (b): at kappa_m = -0.15 the slope dFx/dkappa is within 0.1-10 % of zero for the shared
@@ -25,6 +30,7 @@ Deviations from the letter of spec §6, each measured and explained where it is 
 import csv
 import dataclasses
 import functools
+import itertools
 import logging
 import math
 from pathlib import Path
@@ -79,20 +85,28 @@ def test_column_names_are_the_public_contract():
 
 
 # -- T1 parking --------------------------------------------------------------------------
+def _loop_changes(Mz, cycles):
+    """max|Mz(cycle k+1) - Mz(cycle k)| / max|Mz|, k = 1 .. cycles - 1."""
+    n = len(Mz) // cycles
+    return np.array([np.abs(Mz[(k + 1) * n:(k + 2) * n] - Mz[k * n:(k + 1) * n]).max()
+                     for k in range(cycles - 1)]) / np.abs(Mz).max()
+
+
 @pytest.mark.parametrize('tire_name', TIRES)
 def test_t1_parking(tire_name):
+    """Spec §6 T1 in its own set-up (4 cycles), with (a) as revised: from cycle 3 on."""
     P = tire(tire_name)
-    cycles = 8
-    r = result('parking', 'contact_mass', tire_name, cycles=cycles)
+    cycles = 4
+    r = result('parking', 'contact_mass', tire_name)
+    assert r.info['cycles'] == cycles                                 # the spec's set-up
     d = r.data
     Mz, steer = d['Mz'], d['steer']
     n = len(Mz) // cycles
     mx = np.abs(Mz).max()
-    last, prev = Mz[-n:], Mz[-2 * n:-n]
-    assert np.abs(last - prev).max() < 0.01 * mx                      # (a) closed loop
-    h = n // 2
-    assert np.abs(last[:h] + last[h:2 * h]).max() < 0.02 * mx          # (b) point symmetry
-    assert np.allclose(steer[-n:][:h], -steer[-n:][h:2 * h], atol=1e-12)
+    last = Mz[-n:]
+    change = _loop_changes(Mz, cycles)
+    assert np.all(change[2:] < 0.01)                                  # (a) from cycle 3 on
+    assert change[1] < 0.03                                           # cycle 2 -> 3: 1-2 %
     inf = ss(P, True)(P.FNOMIN, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0).Mzphi_inf[0]
     assert mx <= 1.05 * inf                                           # (c)
     q = n // 4
@@ -102,6 +116,20 @@ def test_t1_parking(tire_name):
     assert np.abs(d['Fy']).max() < 0.05 * P.FNOMIN
     # the loop dissipates: the road's moment does negative work on the steering
     assert np.sum(last * np.diff(steer[-n - 1:])) < 0.0
+
+
+@pytest.mark.parametrize('tire_name', TIRES)
+def test_t1_parking_point_symmetry(tire_name):
+    """T1 (b) on the periodic loop: the last cycle of an 8-cycle run."""
+    cycles = 8
+    d = result('parking', 'contact_mass', tire_name, cycles=cycles).data
+    Mz, steer = d['Mz'], d['steer']
+    n = len(Mz) // cycles
+    mx = np.abs(Mz).max()
+    last, h = Mz[-n:], n // 2
+    assert _loop_changes(Mz, cycles)[-1] < 0.01                      # periodic by now
+    assert np.abs(last[:h] + last[h:2 * h]).max() < 0.02 * mx          # (b) point symmetry
+    assert np.allclose(steer[-n:][:h], -steer[-n:][h:2 * h], atol=1e-12)
 
 
 @pytest.mark.parametrize('model', ['contact_mass', 'stretched_string'])
@@ -117,9 +145,7 @@ def test_t1_parking_loop_memory_is_that_of_e142(tire_name, model):
     cycles = 8
     Mz = result('parking', model, tire_name, cycles=cycles).data['Mz']
     n = len(Mz) // cycles
-    mx = np.abs(Mz).max()
-    change = np.array([np.abs(Mz[(k + 1) * n:(k + 2) * n] - Mz[k * n:(k + 1) * n]).max()
-                       for k in range(cycles - 1)]) / mx
+    change = _loop_changes(Mz, cycles)
     inf = ss(P, True)(P.FNOMIN, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0).Mzphi_inf[0]
     r = np.abs(Mz[-n:]).max() / inf
     use = change[1:] > 1e-7                                          # above round-off
@@ -185,17 +211,79 @@ def test_t3_slip_sweep(model, tire_name):
     _t3_checks(result('slip_sweep_180', model, tire_name), mz=model == 'steady_state')
 
 
-@pytest.mark.xfail(reason='spec §6 T3 (b) with the stretched string is not met by E123-E127 '
-                          'themselves: sigma_alpha relaxes per metre rolled (|Vx|), and near 90° '
-                          "the wheel rolls little while alpha_g turns, so alpha' lags by "
-                          '~sigma·dalpha/ds (at alpha_g = 79.5°: 77.4° rising, 83.7° falling, '
-                          'pac2002). Mz asymmetry 6.5 % (pac2002, at x = 10.5°) and 6.9 % (HMMWV, '
-                          'x = 7.5°) of max|Mz|; dt-independent, equal to an exact (LSODA) '
-                          'integration of E123, and shrinking as (sweep rate)^0.5: 3.3 % at 80 s, '
-                          '1.7 % at 320 s (pac2002)', strict=True)
+def _t3_asymmetry(r, x_max_deg=30.0):
+    """(Fy, Mz) asymmetry about 90° for |x| <= x_max_deg, and |Mz(90°)|, / max|F|, max|Mz|."""
+    d = r.data
+    Fy, Mz, ag = d['Fy'], d['Mz'], d['slip_angle']
+    x = np.radians(np.linspace(0.0, x_max_deg, 301))
+    lo = lambda y: np.interp(math.pi / 2 - x, ag, y)       # noqa: E731
+    hi = lambda y: np.interp(math.pi / 2 + x, ag, y)       # noqa: E731
+    mFy, mMz = np.abs(Fy).max(), np.abs(Mz).max()
+    return (np.abs(lo(Fy) - hi(Fy)).max() / mFy, np.abs(lo(Mz) + hi(Mz)).max() / mMz,
+            abs(np.interp(math.pi / 2, ag, Mz)) / mMz)
+
+
+T3_STEPS = 20000      # steps per sweep: dt = duration/T3_STEPS (1 ms at the spec's 20 s)
+
+
 @pytest.mark.parametrize('tire_name', TIRES)
-def test_t3_slip_sweep_stretched_string_mz_symmetry(tire_name):
-    _t3_checks(result('slip_sweep_180', 'stretched_string', tire_name))
+def test_t3_slip_sweep_stretched_string_revised(tire_name):
+    """Spec §6 T3 (a), (b) as revised for the stretched string: for |x| <= 30° Fy is symmetric
+    within 2 %, Mz(90°) ~ 0 and Mz point-symmetric within 8 % at the 20 s sweep (measured:
+    6.5 % pac2002, 6.9 % HMMWV)."""
+    r = result('slip_sweep_180', 'stretched_string', tire_name)
+    assert r.info['duration'] == 20.0                                 # the spec's sweep
+    assert r.dt * T3_STEPS == pytest.approx(20.0)
+    fy, mz, mz90 = _t3_asymmetry(r)
+    assert fy <= 0.02                                                 # (a)
+    assert mz90 <= 0.02                                               # (b) Mz(90°) ~ 0
+    assert mz <= 0.08                                                 # (b) revised
+    assert mz > 0.04                        # the lag of E123 is real (not a vanished effect)
+
+
+@pytest.mark.parametrize('tire_name', TIRES)
+def test_t3_stretched_string_asymmetry_square_root_law(tire_name):
+    """Spec §6 T3 (b): the stretched string's Mz asymmetry near 90° scales with the square root
+    of the sweep rate.  Near 90° |Vx| ~ V·|x| and E123 relaxes over sigma_alpha/|Vx|, so the lag
+    matters where x² ~ sigma·(dalpha_g/dt)/V: a boundary layer of width ~ (sweep rate)^0.5.
+    Sweeps of 20, 80 and 320 s with the same number of steps (the asymmetry is
+    dt-independent: 6.48 % at 1 ms, 6.46 % at 4 ms for pac2002)."""
+    durations = (20.0, 80.0, 320.0)
+    asym = [_t3_asymmetry(result('slip_sweep_180', 'stretched_string', tire_name,
+                                 **({} if T == 20.0 else dict(duration=T, dt=T / T3_STEPS))))[1]
+            for T in durations]
+    slope = np.polyfit(np.log(durations), np.log(asym), 1)[0]
+    assert slope == pytest.approx(-0.5, abs=0.05)                     # asym ~ (1/T)^0.5
+    for a, b in itertools.pairwise(asym):
+        assert b / a == pytest.approx(0.5, abs=0.05)                  # x4 slower: half
+
+
+def _delay(d, lo_deg, hi_deg):
+    """Time delay [s] of alpha_t behind the kinematic alpha, rising (near 0°) and falling (near
+    180°) side, for kinematic slip angles in [lo_deg, hi_deg] (median over the window)."""
+    t, ak, at, ag = d['t'], d['alpha'], d['alpha_t'], d['slip_angle']
+    lo, hi = math.radians(lo_deg), math.radians(hi_deg)
+    rise, fall = ag < math.pi / 2, ag > math.pi / 2
+    m = rise & (ag >= lo) & (ag <= hi)
+    t_rise = np.median(t[m] - np.interp(at[m], ak[rise], t[rise]))
+    m = fall & (ag >= math.pi - hi) & (ag <= math.pi - lo)
+    t_fall = np.median(t[m] - np.interp(at[m], ak[fall][::-1], t[fall][::-1]))
+    return t_rise, t_fall
+
+
+@pytest.mark.parametrize('tire_name', TIRES)
+def test_t3_stretched_string_lag_near_0_and_180_is_a_time_delay(tire_name):
+    """Spec §6 T3 (b), outside the window: near 0° and 180° the stretched string shows the
+    plain relaxation lag of E123, a time delay of sigma_alpha/V whatever the sweep rate
+    (measured 0.95-1.05 of sigma_alpha/V for both tyres, both ends, 20 and 80 s)."""
+    P = tire(tire_name)
+    for T in (20.0, 80.0):
+        r = result('slip_sweep_180', 'stretched_string', tire_name,
+                   **({} if T == 20.0 else dict(duration=T, dt=T / T3_STEPS)))
+        V = r.info['speed']
+        sa = ss(P)(P.FNOMIN, 0.0, 0.0, 0.0, 0.0, V, None).sigmay[0]     # E121
+        for tau in _delay(r.data, 2.0, 20.0):
+            assert tau == pytest.approx(sa / V, rel=0.1), (T, tau, sa / V)
 
 
 @pytest.mark.parametrize('tire_name', TIRES)
