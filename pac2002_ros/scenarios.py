@@ -134,6 +134,8 @@ def spin_up(model, P, dt: float, duration: float = 3.0, torque: float | None = N
     Rig (semi-implicit Euler, explicit coupling with the last tyre forces):
     ``IYY·dOmega/dt = T - Rl·Fx + My``, ``m_v·dVx/dt = Fx`` with m_v = Fz/g [R];
     T = 0.5·mux·Fz·R0 (spec §6), mux from the steady-state law at Fz = FNOMIN.
+
+    [R] pinned by test_t2_spin_up.
     """
     rec = _Recorder(SCENARIO_COLUMNS['spin_up'])
     Fz, R0, Iyy = P.FNOMIN, P.UNLOADED_RADIUS, P.IYY

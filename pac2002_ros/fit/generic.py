@@ -21,6 +21,8 @@ Reasoning behind the numbers (ISO-W signs):
   RVY6 = 10);
 * all shifts, camber, pressure and load-squared terms zero; rolling resistance 1 % of Fz R0;
 * every scale factor L* = 1 (a fresh fit has no user scaling).
+
+[R] pinned by test_plausible_magnitudes.
 """
 
 import dataclasses
@@ -29,6 +31,7 @@ from typing import Any
 
 from pac2002_ros.model.params import parse_tir
 
+# [R] below: pinned by test_kind_by_nominal_load
 TRUCK_FNOMIN = 8000.0   # templates with FNOMIN >= this [N] start from the truck set [R]
 
 _ZERO = (

@@ -126,6 +126,7 @@ class FitResult:
     seconds: float
 
 
+# [R] below: pinned by test_large_stage_is_subsampled
 MAX_ROWS = 4000   # a stage with more rows is fitted on an even subsample (RMS: all rows) [R]
 
 

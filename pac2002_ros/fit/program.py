@@ -16,6 +16,8 @@ reduced: combined        0.5, 1, 1.5 Fz0   -2, 2, 5, 8 deg      0               
 
 The tables give ranges, not point spacing; the grids here (0.5 deg in slip angle, kappa every
 0.01 up to |kappa| = 0.2 then every 0.05) are this package's choice [R].
+
+[R] pinned by test_kappa_grid_is_dense_near_zero.
 """
 
 import math
@@ -25,8 +27,11 @@ import numpy as np
 
 from pac2002_ros.fit.data import CHANNELS, Measurements, make_measurements
 
+# [R] below: pinned by test_program_inputs_cover_the_tables
 ALPHA_STEP_DEG = 0.5          # slip-angle spacing of the lateral sweeps [deg] [R]
+# [R] below: pinned by test_kappa_grid_is_dense_near_zero
 KAPPA_FINE = (0.2, 0.01)      # |kappa| <= 0.2 every 0.01 [R]
+# [R] below: pinned by test_kappa_grid_is_dense_near_zero
 KAPPA_COARSE = 0.05           # beyond: every 0.05 [R]
 
 
@@ -76,7 +81,10 @@ PROGRAMS: dict[str, tuple[Condition, ...]] = {
 
 
 def kappa_grid(lo: float, hi: float) -> np.ndarray:
-    """Longitudinal-slip points of a sweep over [lo, hi] [-], denser near zero [R]."""
+    """Longitudinal-slip points of a sweep over [lo, hi] [-], denser near zero [R].
+
+    [R] pinned by test_kappa_grid_is_dense_near_zero.
+    """
     lim, step = KAPPA_FINE
     fine = np.arange(-round(lim / step), round(lim / step) + 1) * step
     n = round(1.0 / KAPPA_COARSE)

@@ -14,6 +14,8 @@ Bounds only where physics or the ISO-W sign convention demands it [R]:
 * curvature at nominal load PEX1, PEY1, QEZ1, REX1, REY1 <= 1 (spec E39, E52, E65, E81, E90);
 * trail and residual slopes QBZ1 > 0, QBZ9 >= 0, combined slopes RBX1, RBY1 >= 0;
   rolling resistance QSY1 >= 0.
+
+[R] pinned by test_physical_sign_bounds.
 """
 
 import dataclasses
@@ -99,6 +101,8 @@ class Stage:
         current values (with the stage's secondary coefficients at their generic values);
         the lowest cost wins. Shape C and curvature E trade off against each other and the
         cost has local minima in (C, E); likewise the combined slopes RBX1, RBY1 [R].
+
+    [R] exercised by test_full_program_prediction.
     """
 
     name: str
@@ -112,7 +116,10 @@ class Stage:
 
 def grid(c_name: str, e_name: str, cs: tuple[float, ...] = (1.2, 1.5, 1.8),
          es: tuple[float, ...] = (-3.0, 0.0, 0.6)) -> tuple[tuple[tuple[str, float], ...], ...]:
-    """Alternative core-pass starts: every (C, E) pair of the two grids [R]."""
+    """Alternative core-pass starts: every (C, E) pair of the two grids [R].
+
+    [R] exercised by test_full_program_prediction.
+    """
     return tuple(((c_name, c), (e_name, e)) for c in cs for e in es)
 
 
@@ -211,6 +218,7 @@ COMBINED = Stage(
         C('REY1', -INF, 1.0),                            # E90, Eyk <= 1
         C('REY2', -INF, INF, 'loads2'),
         C('RHY1', -INF, INF, 'peak'),                    # E89: kappa shift; its load
+        # [R] below: pinned by test_reduced_program_identifiability
         C('RHY2', -INF, INF, 'both_kappa', 'loads2'),    # term needs both kappa signs [R]
         C('RVY1', core=True),                            # E87
         C('RVY2', -INF, INF, 'loads2'),
@@ -247,6 +255,7 @@ REFINE = Stage(
 # Mz of the pure lateral sweeps contains s*Fx with the free-rolling Fx (E102), i.e. combined
 # coefficients (SSZ*, RBX*, QBZ9) fitted after the aligning stage; alternating the two stages
 # (block coordinate descent) removes that coupling at a fraction of a joint fit's cost [R].
+# ... [R] exercised by test_rms_on_fitted_data_within_noise
 REFINE_ROUNDS = 3          # at most this many (aligning, combined) rounds
 REFINE_GAIN = 0.02         # stop when a round lowers the total cost by less than 2 %
 

@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import Any, NamedTuple
 
 EPS = 1e-6  # ε = εx = εy = εk = εv = εr  [B 4.E6a] spec §0.3
+# [R] below: pinned by test_guards.py
 TINY = 1e-12  # floor of divisors that are zero only for non-physical data [R]
 EPS_M = 2.220446049250313e-16  # machine epsilon added to an input ω (E22)
 
@@ -98,6 +99,7 @@ def preprocess(xp, P, M, Fz, kappa, alpha, gamma, phit, Vx, p) -> Pre:
         phit = xp.where(Vcx < 0.0, -phit, phit)                         # P8
     if M.fade_offsets and not M.limits:
         # transient mode: offsets fade below VXLOW with the P5 smooth factor [R]
+        # ... [R] pinned by test_transient_mode_offsets_fade_at_standstill
         w_s = smooth_low_speed_factor(xp, Vcx, VXLOW)
     Fz_low = Fz
     if M.saturate:                                                      # P10

@@ -51,7 +51,7 @@ def contact_half_length(xp, P, uFz, dpi):
 def q_fz1(P) -> float:
     """Q_FZ1 of the MF 6.1 load-deflection law from VERTICAL_STIFFNESS (E115) [P eq 4].
 
-    A negative discriminant (Q_FZ2 too large) gives 0 [R].
+    A negative discriminant (Q_FZ2 too large) gives 0 [R] (pinned by test_load_deflection_guards).
     """
     k = P.VERTICAL_STIFFNESS * P.UNLOADED_RADIUS / P.FNOMIN
     disc = k * k - 4.0 * P.Q_FZ2
@@ -73,21 +73,26 @@ def deflection(xp, P, Fz_R, R_omega, omega_out, Fx, Fy, dpi):
 
     Closed form of MF 6.1's load-deflection law (normative for MFeval 4.3.1).  Guards [R]:
     Q_FZ2 = 0 gives the linear law; a negative discriminant gives rho = 0.
+
+    [R] pinned by test_load_deflection_guards.
     """
     R0, FN = P.UNLOADED_RADIUS, P.FNOMIN
     Q_FZ2 = P.Q_FZ2
     Q_FZ1 = q_fz1(P)                                                    # E115 [P eq 4]
     E = speed_force_factor(xp, P, omega_out, Fx, Fy)                    # E116 [B A3.3]
     E = E * (1.0 + P.PFZ1 * dpi) * FN
+    # [R] below: not pinned: E = 0 needs 1 + PFZ1·dpi = 0 exactly
     E = xp.where(xp.abs(E) < TINY, TINY, E)                             # guard [R]
     if Q_FZ2 != 0.0:
         disc = Q_FZ1 * Q_FZ1 + 4.0 * Q_FZ2 * Fz_R / E
         x = (-Q_FZ1 + xp.sqrt(xp.where(disc > 0.0, disc, 0.0))) / (2.0 * Q_FZ2)  # E117
     else:
+        # [R] below: pinned by test_load_deflection_guards
         x = xp.div(Fz_R / E, Q_FZ1)                                     # linear law [R]
     rho = xp.fmax(x * R0, 0.0)                                          # E118
     Rl = xp.fmax(R_omega - rho, 0.0)
     rho_out = xp.where(Fz_R == 0.0, 1e-6, rho)
+    # [R] below: pinned by test_load_deflection_guards
     rho_out = xp.where(rho_out <= 0.0, 1e-6, rho_out)                   # guard [R]
     Cz = Fz_R / rho_out
     return rho_out, Rl, Cz

@@ -52,8 +52,10 @@ def combined_fx(xp, P, M, pre, Fx0, gamma_sx):
     B0 = Bxa * SHxa
     Gxa0 = xp.cos(Cxa * xp.atan(B0 - Exa * (B0 - xp.atan(B0))))         # E85 [B 4.E52]
     B1 = Bxa * a_s
+    # [R] below: defensive: cos() of a float is never 0, no test reaches it
     Gxa0 = xp.where(xp.abs(Gxa0) < TINY, TINY, Gxa0)  # zero only if |RCX1| > 1: guard [R]
     Gxa = xp.cos(Cxa * xp.atan(B1 - Exa * (B1 - xp.atan(B1)))) / Gxa0  # E85 [B 4.E51] [S 31]
     if M.clamp_G:
+        # [R] below: pinned by test_transient_mode_clamps_combined_weights
         Gxa = xp.where(Gxa < 0.0, 0.0, Gxa)                             # transient mode [R]
     return Gxa * Fx0                                                    # E86 [B 4.E50] [S 30]

@@ -42,6 +42,7 @@ def shy_turnslip(xp, P, M, pre, spin, gamma_sy, Kya, SVyg):
     CHyp = P.PHYP1
     DHyp = (P.PHYP2 + P.PHYP3 * pre.dfz) * sV
     den = CHyp * DHyp * Kya0p * (1.0 - spin.eps_gamma)
+    # [R] below: pinned by test_turn_slip_fy_shift_guard_at_standstill
     den = xp.where(xp.abs(den) < TINY, TINY * xp.sgnp(den), den)        # guard at Vx = 0 [R]
     BHyp = Kyg0 / den
     EHyp = P.PHYP4
@@ -113,9 +114,11 @@ def combined_fy(xp, P, M, pre, Fy0, muy, zeta2, gamma_sy) -> CombinedFy:
     ks = kappa + SHyk                                                   # E93 [B 4.E61]
     B0 = Byk * SHyk
     Gyk0 = xp.cos(Cyk * xp.atan(B0 - Eyk * (B0 - xp.atan(B0))))         # E94
+    # [R] below: defensive: cos() of a float is never 0, no test reaches it
     Gyk0 = xp.where(xp.abs(Gyk0) < TINY, TINY, Gyk0)  # zero only if |RCY1| > 1: guard [R]
     B1 = Byk * ks
     Gyk = xp.cos(Cyk * xp.atan(B1 - Eyk * (B1 - xp.atan(B1)))) / Gyk0   # E95 [B 4.E59-60] [S 32]
     if M.clamp_G:
+        # [R] below: pinned by test_transient_mode_clamps_combined_weights
         Gyk = xp.where(Gyk < 0.0, 0.0, Gyk)                             # transient mode [R]
     return CombinedFy(Gyk * Fy0 + SVyk, SVyk, Gyk)                      # E96 [B 4.E58]

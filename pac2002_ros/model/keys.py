@@ -74,6 +74,7 @@ _MODEL = _rows(
     'MODEL',
     ('PROPERTY_FILE_FORMAT', 'none', '', "property file format ('PAC2002', 'MF_05', 'USER')"),
     ('FITTYP', 'int', 0, 'Magic Formula version (6, 21 = MF5.2; absent: see params.py)'),
+    # [R] below: pinned by test_absent_keys_take_defaults_and_are_listed
     ('USE_MODE', 'int', 4, 'Adams tyre use switch IUSED (§2.5); default 4 [R], not 124'),
     ('TYRESIDE', 'none', 'LEFT', "side the tyre was measured on ('LEFT', 'RIGHT')"),
     ('VXLOW', 'speed', 1.0, 'speed below which forces are scaled down [m/s]'),

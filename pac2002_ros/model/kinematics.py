@@ -23,6 +23,10 @@ gamma > 0 about x_W rolls with +Omega·sin(gamma) about z_W), and makes the spin
 (E71), whose camber stiffness Kzgr0 ~ QDZ8 < 0 is fitted from camber data, oppose the yaw
 rotation: the parking torque dissipates energy (test_spin_moment_opposes_yaw).  With
 PSIDOT_SIGN = +1 the parking loop of T1 would feed energy into the steering.
+
+[R] pinned by test_spin_moment_opposes_yaw.
+
+[R] pinned by test_kappa_low_speed_floor_and_continuity.
 """
 
 from __future__ import annotations
@@ -35,6 +39,7 @@ from pac2002_ros.model import backend
 from pac2002_ros.model.common import fz0_prime, load_increment
 from pac2002_ros.model.turn_slip import eps_gamma, spin_bracket
 
+# [R] below: pinned by test_spin_moment_opposes_yaw
 PSIDOT_SIGN = -1.0  # psidot of E7/E8/E141 (about the downward normal) = PSIDOT_SIGN·yaw_rate [R]
 
 
@@ -57,7 +62,10 @@ def eps_gamma_at_load(xp, P, Fz):
 
 
 def guarded_speed(xp, Vx, v_low):
-    """Signed speed denominator ``sgn⁺(Vx)·max(|Vx|, v_low)`` [m/s] (§3.2 P5-P9, E27) [R]."""
+    """Signed speed denominator ``sgn⁺(Vx)·max(|Vx|, v_low)`` [m/s] (§3.2 P5-P9, E27) [R].
+
+    [R] pinned by test_guarded_speed.
+    """
     a = xp.abs(Vx)
     return xp.sgnp(Vx) * xp.where(a > v_low, a, v_low)
 
@@ -94,6 +102,7 @@ def wheel_slips(xp, Vx, Vy, omega, yaw_rate, gamma, Re, eps_g, v_low) -> Slips:
     Vd = guarded_speed(xp, Vx, v_low)
     kappa = -Vsx / Vd                                                   # E5 [S 11], §1.2
     alpha = xp.atan2(Vsy, xp.abs(Vx))                                   # E6 [S 12]
+    # [R] below: pinned by test_spin_moment_opposes_yaw
     psidot = PSIDOT_SIGN * yaw_rate                                     # [R] see module doc
     phit = -psidot / Vd                                                 # E7 [S 13] [B 4.75]
     b = spin_bracket(xp, psidot, eps_g, omega, gamma)

@@ -37,6 +37,8 @@ class Mode:
     zeta23_phit : pac2002 preset: zeta2, zeta3 use the turn slip phit instead of spin (§4 #5).
     trail_lfzo : mfeval: pneumatic trail multiplied by LFZO (E99, §4 #8).
     s_fz0prime : pac2002 preset: SSZ2·Fy/Fz0' instead of Fy/FNOMIN (§4 #9).
+
+    [R] pinned by test_transient_mode_clamps_combined_weights.
     """
 
     limits: bool = True
@@ -101,6 +103,8 @@ class Mode:
         at rest keeps its aligning moment); E <= 1 always; Gxa, Gyk >= 0, since with
         RCX1 > 1 the combined weight turns negative at large slip angles and would give the
         contact body a negative stiffness [R].
+
+        [R] pinned by test_transient_mode_clamps_combined_weights.
         """
         mode = cls(limits=False, alpha_star=False, turn_slip=turn_slip, saturate=False,
                    low_speed_slip=False, fade_offsets=True, fade_moments=False, clamp_E=True,

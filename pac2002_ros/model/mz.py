@@ -29,7 +29,10 @@ class MzCoeffs(NamedTuple):
 
 
 def _lmuy_star(P) -> float:
-    """lambda*_muy = LMUY (E18), floored for divisions: LMUY = 0 is a frictionless road [R]."""
+    """lambda*_muy = LMUY (E18), floored for divisions: LMUY = 0 is a frictionless road [R].
+
+    [R] pinned by test_frictionless_road_lmuy_zero.
+    """
     return P.LMUY if P.LMUY >= TINY else TINY
 
 

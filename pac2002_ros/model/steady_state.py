@@ -305,7 +305,10 @@ _MIRROR_ECHO = (7, 8, 9, 33)      # echoed alpha, gamma, phit, processed alpha
 
 
 def _sanitize(out: Array) -> Array:
-    """Documented last-resort clamp: a non-finite value becomes 0 (never seen in tests) [R]."""
+    """Documented last-resort clamp: a non-finite value becomes 0 (never seen in tests) [R].
+
+    [R] pinned by test_last_resort_clamp_zeroes_non_finite_values.
+    """
     total = float(out.sum())
     if not total - total == 0.0 and not np.isfinite(out).all():
         out = np.where(np.isfinite(out), out, 0.0)
@@ -375,7 +378,7 @@ def _inst_kya(Fy: Array, alpha: Array, Kya: Array) -> Array:
 
     Uses the processed alpha; where the difference quotient is not finite (equal
     consecutive alphas: MFeval gives ±Inf/NaN) the analytic Kya is returned instead, so the
-    column is always finite [R].
+    column is always finite [R] (pinned by test_instantaneous_kya_falls_back_to_kya).
     """
     n = Fy.shape[0]
     if n == 1:

@@ -89,14 +89,17 @@ def spin_moment(xp, P, pre, Fz_M, muy, eps_gamma, Gyk, gamma_abs) -> SpinMoment:
     Mzphi_inf = xp.where(Mzphi_inf < MZPHI_INF_MIN, MZPHI_INF_MIN, Mzphi_inf)  # guard §3.9
     CDrphi = P.QDRP1                                                    # E68 [B 4.96]
     s_c = xp.sin(0.5 * xp.pi * CDrphi)
+    # [R] below: pinned by test_spin_moment_guard_qdrp1_zero
     s_c = xp.where(xp.abs(s_c) < TINY, TINY, s_c)                       # guard (QDRP1 = 0) [R]
     DDrphi = Mzphi_inf / s_c                                            # E68 [B 4.94]
     Kzgr0 = Fz_M * R0 * ((P.QDZ8 + P.QDZ9 * dfz)
                          + (P.QDZ10 + P.QDZ11 * dfz) * gamma_abs) * P.LKZC  # E69 book
     den = CDrphi * DDrphi * (1.0 - eps_gamma)
+    # [R] below: pinned by test_camber_reduction_of_one_guard
     den = xp.where(xp.abs(den) < TINY, TINY * xp.sgnp(den), den)        # guard (eps_gamma = 1) [R]
     BDrphi = Kzgr0 / den                                                # E70 [M]
     Drphi = DDrphi * xp.sin(CDrphi * xp.atan(BDrphi * R0 * phit))       # E71 [M] [S 74]
+    # [R] below: pinned by test_no_load_no_spin_moment (E69 gives Kzgr0 = 0 there too)
     Drphi = xp.where(Fz_M > 0.0, Drphi, 0.0)         # no load, no moment (floor of E67) [R]
     Mzphi90 = Mzphi_inf * (2.0 / xp.pi) * xp.atan(P.QCRP2 * R0 * xp.abs(phit)) * Gyk  # E72
     absD = xp.abs(Drphi)

@@ -18,10 +18,12 @@ A simulator can send the load itself or the tyre deflection rho = R0 - Rl [m] (E
 * rim contact ``F_bottom``: the ``[BOTTOMING_CURVE]`` table (its first column is the tyre
   deflection, as in the Goodyear G275 file) by the same interpolation, 0 below its first row;
   without a table, ``BOTTOM_STIFF·max(rho - (R0 - RIM_RADIUS - BOTTOM_OFFST), 0)`` (the MF 6.1
-  bottoming law, BOTTOM_* defaults of spec §2.6) [R].
+  bottoming law, BOTTOM_* defaults of spec §2.6) [R] (pinned by test_bottoming_law_without_table).
 
 numpy only (no scipy): floats in give floats out, arrays give arrays; the formulas go through
 the math backend (``backend.PY`` for floats, ``backend.NP`` when any input is an array).
+
+[R] pinned by test_load_table_is_interpolated_monotonically.
 """
 
 from __future__ import annotations
@@ -152,6 +154,7 @@ class VerticalModel:
         self.load_curve = _curve(table, 'DEFLECTION_LOAD_CURVE', P) if table else None
         bottom = tuple(getattr(P, 'BOTTOMING_CURVE', ()) or ())
         self.bottom_curve = _curve(bottom, 'BOTTOMING_CURVE', P) if bottom else None
+        # [R] below: pinned by test_bottoming_law_without_table
         self.rho_bottom = P.UNLOADED_RADIUS - P.RIM_RADIUS - P.BOTTOM_OFFST  # [R] MF 6.1 law
         dpi = pressure_increment(backend.PY, P, P.INFLPRES)             # E14 [B 4.E2b]
         self.dpi = dpi
@@ -177,7 +180,10 @@ class VerticalModel:
         return (self.q2 * x * x + self.q1 * x) * E * self.scale         # E117 (Fz of x)
 
     def bottoming(self, rho):
-        """Rim-contact load [N] (>= 0): [BOTTOMING_CURVE] or the BOTTOM_STIFF law [R]."""
+        """Rim-contact load [N] (>= 0): [BOTTOMING_CURVE] or the BOTTOM_STIFF law [R].
+
+        [R] pinned by test_bottoming_law_without_table.
+        """
         xp = _xp(rho)
         if self.bottom_curve is not None:
             f = self.bottom_curve(rho)

@@ -36,6 +36,7 @@ from pac2002_ros.model.transient.transition import Transition
 Array = npt.NDArray[np.float64]
 
 SIGMA_MIN = 1e-4  # relaxation lengths below this are "no relaxation" [m] (spec §5.1 guards)
+# [R] below: pinned by test_absurd_but_finite_inputs
 SLIP_MAX = 1e3    # bound of the transient slip states |kappa'|, |tan alpha'| (finite states) [R]
 
 _IDX = {name: i for i, name in enumerate(Forces._fields)}
@@ -134,6 +135,7 @@ class WheelConst:
         self.slips = functools.partial(fn or wheel_slips, backend.PY)   # E2-E8
         self.turn_slip = mode.turn_slip
         self.dpi = pressure_increment(backend.PY, P, P.INFLPRES)        # E14 [B 4.E2b]
+        # [R] below: pinned by test_file_without_vxlow_uses_1_m_s
         self.VXLOW = P.VXLOW if P.VXLOW > 0.0 else 1.0                 # denominator guard [R]
         self.R0 = P.UNLOADED_RADIUS
         self.transition: Transition | None = None    # blend from the previous parameters
@@ -244,6 +246,7 @@ class TransientModel:
         new = self._constants(params)
         if self.road_transition and params is not old.P and params != old.P:
             tr = old.transition
+            # [R] below: pinned by test_swap_during_a_transition_reset_and_airborne
             prev = tr.old if tr is not None and tr.ry > 0.5 else old    # the dominant law [R]
             prev.transition = None
             new.transition = Transition(prev)
@@ -337,6 +340,7 @@ class TransientModel:
             ok = False
         if not ok:
             # last resort, never reached with physical inputs: drop the state, zero output [R]
+            # ... [R] pinned by test_nonfinite_and_absurd_inputs
             c.transition = None
             return ((0.0, 0.0, Fz, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c.R0, c.R0),
                     self._initial_state(c))

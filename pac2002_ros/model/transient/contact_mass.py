@@ -50,6 +50,10 @@ Parameters (file value where present, else the proposals of spec §5.2, all [R])
     k_x, k_y, k_psi = 2·zeta_c·sqrt(c·m) (J_c for psi), zeta_c = 0.5
     sigma_c = a·max(1 - theta·xi, 0.05),  theta = |Kya|/(3·|muy|·Fz),
     xi = sqrt(q² + (Kxk/Kya)²·kappa'²)/max(|1 + kappa'|, 0.05)                      E136-E138
+
+[R] pinned by test_standstill_natural_frequency, test_t4_mu_step_progressive_spec.
+
+[R] pinned by test_converges_to_steady_state (reverse-braking).
 """
 
 from __future__ import annotations
@@ -84,13 +88,18 @@ from pac2002_ros.model.transient.base import (
 )
 from pac2002_ros.model.transient.spin import advance_spin, spin_forcing
 
+# [R] below: pinned by test_standstill_natural_frequency
 ZETA_C = 0.5        # damping ratio of the carcass dampers (spec §5.2 proposal) [R]
 M_TYRE_DEFAULT = 9.3  # tyre mass when the file has none (MFeval default) [kg]
+# [R] below: pinned by test_absurd_but_finite_inputs
 A_MIN = 1e-3        # floor of the half contact length in the body parameters [m] [R]
+# [R] below: pinned by test_absurd_but_finite_inputs
 C_MIN = 1.0         # floor of the carcass stiffnesses [N/m] [R]
 SIGC_FLOOR = 0.05   # sigma_c >= 0.05·a in full sliding (spec §5.2 guard)
 KAPPA_DEN_MIN = 0.05  # |1 + kappa'| >= 0.05 in xi (spec §5.2 guard)
+# [R] below: pinned by test_t4_mu_step_progressive_spec
 SLIP_LIN = 0.02     # below this |slip| the slip-force slope is the initial stiffness [R]
+# [R] below: pinned by test_t4_mu_step_progressive_spec
 SLOPE_FLOOR = 1e-3  # slope >= 1e-3 x the initial stiffness in the linearisation [R]
 
 
@@ -101,6 +110,8 @@ def _slope(F: float, x: float, K: float) -> float:
     Magic Formula curve (so the linearly implicit step stays stable), ~0 in full sliding
     (so a slip that keeps growing at standstill does not fake a stiff tread).  K itself for
     |x| <= SLIP_LIN (offsets SHx, SVx would spoil the secant), floored at SLOPE_FLOOR·K.
+
+    [R] pinned by test_t4_mu_step_progressive_spec.
     """
     if -SLIP_LIN <= x <= SLIP_LIN:
         return K
@@ -196,12 +207,14 @@ class ContactMass(TransientModel):
         elif sk >= SIGMA_MIN:
             cx = Kxk / max(sk - a, 0.5 * sk)                            # §5.2 sk = a + Kxk/cx
         else:
+            # [R] below: pinned by test_no_sigma_falls_back_to_default_carcass_stiffness
             cx = P.LONGITUDINAL_STIFFNESS                               # no sigma_kappa [R]
         if c.cy_file:
             cy = Cy_f
         elif sa >= SIGMA_MIN:
             cy = aKya / max(sa - a, 0.5 * sa)                           # §5.2 sa = a + |Kya|/cy
         else:
+            # [R] below: pinned by test_no_sigma_falls_back_to_default_carcass_stiffness
             cy = P.LATERAL_STIFFNESS                                    # no sigma_alpha [R]
         cx = cx if cx > C_MIN else C_MIN
         cy = cy if cy > C_MIN else C_MIN
@@ -209,9 +222,12 @@ class ContactMass(TransientModel):
             cpsi = P.YAW_STIFFNESS
         else:
             s = sa - a if sa > a else 0.0
+            # [R] below: pinned by test_yaw_body_at_standstill_carries_the_spin_moment
             cpsi = cy * (a * a * a / 3.0 + a * a * s + a * s * s) / (a + s)  # §5.2 statics [R]
         cpsi = cpsi if cpsi > C_MIN * a * a else C_MIN * a * a
+        # [R] below: pinned by test_standstill_natural_frequency
         m = c.m_per_a * a                                               # §5.2 arc mass [R]
+        # [R] below: pinned by test_yaw_body_at_standstill_carries_the_spin_moment
         J = m * (4.0 * a * a + c.W2) / 12.0                             # §5.2 patch [R]
         z2 = 2.0 * self.damping_ratio
         kx, ky, kpsi = z2 * math.sqrt(cx * m), z2 * math.sqrt(cy * m), z2 * math.sqrt(cpsi * J)
@@ -220,6 +236,7 @@ class ContactMass(TransientModel):
         ratio = Kxk / aKya if aKya > TINY else 0.0
         kd = abs(1.0 + kappa_p)
         kd = kd if kd > KAPPA_DEN_MIN else KAPPA_DEN_MIN
+        # [R] below: pinned by test_t5_brake_cycle_contact_mass
         xi = math.sqrt(q * q + ratio * ratio * kappa_p * kappa_p) / kd  # E138 [S 56] [R]
         f = 1.0 - theta * xi
         sigma_c = a * (f if f > SIGC_FLOOR else SIGC_FLOOR)             # E136 [S 54] + guard
@@ -235,6 +252,7 @@ class ContactMass(TransientModel):
     def _evaluate(self, c, Fz, k, q, phiM, sl, u):
         Vx, _Vy, omega, _r, gamma, _ = u
         s = -1.0 if Vx < 0.0 else 1.0
+        # [R] below: pinned by test_converges_to_steady_state
         kappa_p = k * s                                                 # [R] sign of E125
         alpha_p = math.atan(q)                                          # E139
         if c.turn_slip:
@@ -243,6 +261,7 @@ class ContactMass(TransientModel):
             phit, phi = sl.phit, None
         if c.transition is None:
             r = c.row(Fz, kappa_p, alpha_p, gamma, phit, Vx, omega, phi)
+        # [R] below: pinned by test_t4_mu_step_progressive_spec
         else:                                                           # road change [R]
             r = self._row(c, Fz, kappa_p, alpha_p, gamma, phit, Vx, omega, phi)
         return r, kappa_p, alpha_p
@@ -260,6 +279,7 @@ class ContactMass(TransientModel):
         m, J, cx, cy, cpsi, kx, ky, kpsi, sc = self._body(c, aux, Fz, k0 * s, q0)
         Vsx, Vsy = sl.Vsx, sl.Vsy
         # longitudinal (u, Vcx, kappa~): linearly implicit Euler, closed form
+        # [R] below: pinned by test_t4_mu_step_progressive_spec
         Cx = _slope(Fsx, k0, abs(Kxk))                                  # dFsx/dkappa~ [R]
         a11 = m + h * kx + h * h * cx
         b1 = m * U0 + h * (Fsx - Cx * k0 - cx * u0 + (h * cx + kx) * Vsx + m * r0 * V0)
@@ -269,6 +289,7 @@ class ContactMass(TransientModel):
         uu = u0 + h * (U - Vsx)                                         # E132
         # lateral + yaw (v, Vcy, q, beta, r_c)
         Cy = Kya / (1.0 + q0 * q0)                     # dFsy/dq: at most the linear-in-alpha'
+        # [R] below: pinned by test_t4_mu_step_progressive_spec
         if not -SLIP_LIN <= q0 <= SLIP_LIN:            # slope, the secant Fsy/q [R] (_slope)
             sec = Fsy / q0
             lo = SLOPE_FLOOR * Cy
@@ -294,12 +315,14 @@ class ContactMass(TransientModel):
         r = (lb2 - l23 * q) / l22
         v = v0 + h * (V - Vsy)                                          # E132
         beta = b0 + h * (r - yaw_rate)
+        # [R] below: pinned by test_absurd_but_finite_inputs
         k = SLIP_MAX if k > SLIP_MAX else (-SLIP_MAX if k < -SLIP_MAX else k)  # bound [R]
         q = SLIP_MAX if q > SLIP_MAX else (-SLIP_MAX if q < -SLIP_MAX else q)
         if c.turn_slip:                                                 # sigma_phi = sigma_c
             eps_g = eps_gamma_at_load(backend.PY, c.P, Fz)              # E9
             b = spin_forcing(yaw_rate, omega, gamma, eps_g, Vx)         # E141
             phiM = advance_spin(phiM, b, w, sc, h, Mzphi, Mzphi_inf, c.VXLOW, c.R0)
+        # [R] below: pinned by test_t4_mu_step_progressive_spec
         if c.transition is not None:        # road change: tread + carcass length [R] §6 T4
             self._advance_transition(c, h, Vx, sc + abs(Kxk) / cx, sc + abs(Kya) / cy)
         rr, kappa_p, alpha_p = self._evaluate(c, Fz, k, q, phiM, sl, u)

@@ -3,6 +3,8 @@
 Plain-float helpers for the per-wheel loops of the stretched-string and contact-mass models.
 The ODE of E141-E142 is linear in phi_M once the saturation factor is frozen over a step, so it
 is advanced with its exact exponential (zero-order hold), finite at Vx = 0 (integrator limit).
+
+[R] pinned by test_t1_parking_loop_memory_is_that_of_e142.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from pac2002_ros.model import backend
 from pac2002_ros.model.kinematics import PSIDOT_SIGN
 from pac2002_ros.model.turn_slip import MZPHI_INF_MIN, spin_bracket
 
+# [R] below: pinned by test_absurd_but_finite_inputs
 SPIN_R0_MAX = 1e3   # state bound |phi_M|·R0 <= 1e3 (finite under any input; §5 "finite") [R]
 X_SMALL = 1e-9      # below this lambda·dt the exponential update uses its 2-term series
 
@@ -34,7 +37,9 @@ def spin_forcing(yaw_rate: float, omega: float, gamma: float, eps_g: float, Vx: 
 
     ``psidot = PSIDOT_SIGN·yaw_rate`` (yaw rate about the downward normal, see kinematics.py).
     """
+    # [R] below: pinned by test_converges_to_steady_state
     s = -1.0 if Vx < 0.0 else 1.0                                       # sgn⁺ (§0.2) [R]
+    # [R] below: pinned by test_spin_moment_opposes_yaw
     psidot = PSIDOT_SIGN * yaw_rate                                     # [R] kinematics.py
     return -spin_bracket(backend.PY, psidot, eps_g, omega, gamma) * s   # E141 [S 57]
 
@@ -43,6 +48,7 @@ def low_speed_weight(w: float, VXLOW: float) -> float:
     """w_Vlow = ½·(1 + cos(π·|Vx|/VXLOW)) for |Vx| <= VXLOW, else 0 (E142); 1 at standstill."""
     if w >= VXLOW:
         return 0.0
+    # [R] below: pinned by test_t1_parking_loop_memory_is_that_of_e142
     return 0.5 * (1.0 + math.cos(math.pi * w / VXLOW))                   # E142 [R]
 
 

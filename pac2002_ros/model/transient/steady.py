@@ -32,6 +32,7 @@ class SteadyState(TransientModel):
         alpha_t = low_speed_alpha(backend.PY, sl.alpha, Vx, sl.Vsy, c.VXLOW)  # P9 [E]
         kappa_t = sl.kappa
         if c.turn_slip:
+            # [R] below: pinned by test_converges_to_steady_state
             phit = phi = sl.phi                                         # E8, as E144 [R]
         else:
             phit, phi = sl.phit, None

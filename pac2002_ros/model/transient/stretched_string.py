@@ -21,6 +21,12 @@ Fx/Fy forever).  Optional low-speed damping (E128, DAMP_VLOW), off by default.
 A live parameter swap (``set_params``, e.g. a step of LMUY) is felt over the relaxation
 lengths sigma_kappa, sigma_alpha (transition.py): E123-E127 relax the slips, and the string,
 which lumps carcass and tread into sigma, relaxes a change of the road the same way [R].
+
+[R] pinned by test_stretched_string_blend_is_the_exponential_in_travel.
+
+[R] pinned by test_no_relaxation_data_means_no_lag.
+
+[R] pinned by test_absurd_but_finite_inputs.
 """
 
 from __future__ import annotations
@@ -84,6 +90,7 @@ class StretchedString(TransientModel):
             aux = (r[I_SX], r[I_SY], r[I_MZPHI], r[I_MZPHI_INF])
         sk, sa, Mzphi, Mzphi_inf = aux
         w = abs(Vx)
+        # [R] below: pinned by test_converges_to_steady_state
         s = -1.0 if Vx < 0.0 else 1.0                                   # sgn⁺ (E125) [R]
         if sk >= SIGMA_MIN:
             e, phi1 = relax(w / sk, dt)
@@ -92,6 +99,7 @@ class StretchedString(TransientModel):
             u1 = lim if u1 > lim else (-lim if u1 < -lim else u1)
             kappa_t = u1 / sk * s                                       # E125 [S 40]
         else:
+            # [R] below: pinned by test_no_relaxation_data_means_no_lag
             u1, kappa_t = 0.0, sl.kappa                                 # no relaxation [R]
         if sa >= SIGMA_MIN:
             e, phi1 = relax(w / sa, dt)
@@ -101,6 +109,7 @@ class StretchedString(TransientModel):
             alpha_t = math.atan(v1 / sa)                                # E126 [S 41]
         else:
             v1 = 0.0
+            # [R] below: pinned by test_no_relaxation_data_means_no_lag
             alpha_t = low_speed_alpha(backend.PY, sl.alpha, Vx, sl.Vsy, c.VXLOW)  # [R]
         if c.turn_slip:
             if sa >= SIGMA_MIN:                                         # sigma_phi = sigma_alpha
@@ -114,6 +123,7 @@ class StretchedString(TransientModel):
             phit, phi = sl.phit, None
         if c.transition is None:
             r = c.row(Fz, kappa_t, alpha_t, gamma, phit, Vx, omega, phi)  # E127
+        # [R] below: pinned by test_stretched_string_blend_is_the_exponential_in_travel
         else:                                                           # road change [R]
             self._advance_transition(c, dt, Vx, sk, sa)
             r = self._row(c, Fz, kappa_t, alpha_t, gamma, phit, Vx, omega, phi)  # E127
@@ -122,7 +132,9 @@ class StretchedString(TransientModel):
             wv = low_speed_weight(w, c.VXLOW) * P.DAMP_VLOW
             sk_ = sk if sk >= SIGMA_MIN else SIGMA_MIN
             sa_ = sa if sa >= SIGMA_MIN else SIGMA_MIN
+            # [R] below: pinned by test_low_speed_damping_option
             Fx -= wv * r[I_KXK] / sk_ * sl.Vsx                          # E128 [R]
+            # [R] below: pinned by test_low_speed_damping_option
             Fy -= wv * abs(r[I_KYA]) / sa_ * sl.Vsy                     # E128 [R]
         state = (u1, v1, phiM, (r[I_SX], r[I_SY], r[I_MZPHI], r[I_MZPHI_INF]))
         return (Fx, Fy, r[I_MX], r[I_MY], r[I_MZ], kappa_t, alpha_t, r[I_RL]), state

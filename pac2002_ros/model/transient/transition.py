@@ -26,6 +26,9 @@ the new law, no second evaluation) once both weights are below ``R_END``.  State
 a reset or an airborne wheel ends the transition.  A swap during a transition keeps the
 dominant of the two laws as the old one.  Parameter objects are only referenced (the
 specialised kernels are shared by objects that differ in scaling factors only).
+
+[R] pinned by test_stretched_string_blend_is_the_exponential_in_travel and
+test_t4_mu_step_progressive_spec.
 """
 
 from __future__ import annotations

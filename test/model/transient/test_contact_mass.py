@@ -5,9 +5,11 @@ import math
 import numpy as np
 import pytest
 
+from pac2002_ros.model.keys import KEY_BY_NAME
 from pac2002_ros.model.modes import Mode
 from pac2002_ros.model.steady_state import forces
 from pac2002_ros.model.transient import WheelState, make_model
+from pac2002_ros.model.transient.base import SIGMA_MIN
 
 
 def zero_crossing_period(t, y):
@@ -126,3 +128,20 @@ def test_yaw_body_at_standstill_carries_the_spin_moment(load_tire):
     for _ in range(2000):                         # 0.2 rad of yaw at 0.1 rad/s
         out = m.step(1e-3, WheelState(0.0, 0.0, 0.0, 0.1, 0.0, P.FNOMIN))
     assert -inf <= out.Mz[0] < -0.5 * inf        # resists the positive yaw, saturates
+
+
+def test_no_sigma_falls_back_to_default_carcass_stiffness(load_tire):
+    """Goodyear G275: no carcass stiffness in the file and PTX1 = PTY1 = 0 (sigma < SIGMA_MIN):
+    c_x, c_y are the spec §2.6 defaults of LONGITUDINAL_STIFFNESS, LATERAL_STIFFNESS [R]."""
+    P = load_tire('335_65R22_5_G275MSA_60psi')
+    assert {'LONGITUDINAL_STIFFNESS', 'LATERAL_STIFFNESS'} <= set(P.defaults_used)
+    m = make_model('contact_mass', P)
+    f = forces(P, P.FNOMIN, 0.0, 0.0, 0.0, 0.0, 10.0, mode=Mode.transient())
+    aux = tuple(float(v[0]) for v in f)              # the Forces fields, as the model keeps them
+    assert max(f.sigmax[0], f.sigmay[0]) < SIGMA_MIN
+    body = m.body(m._const[0], aux, P.FNOMIN, 0.0, 0.0)
+    assert body.cx == KEY_BY_NAME['LONGITUDINAL_STIFFNESS'].default
+    assert body.cy == KEY_BY_NAME['LATERAL_STIFFNESS'].default
+    for _ in range(50):
+        out = m.step(1e-3, WheelState(10.0, 0.5, 30.0, 0.0, 0.0, P.FNOMIN))
+    assert np.all(np.isfinite(np.array(out)))
