@@ -109,3 +109,23 @@ def test_vertical_force_function_and_preset_check(params):
     with pytest.raises(ModelInputError):
         VerticalModel(params, 'adams')
     assert math.isfinite(vertical_force(params, 1e6, 1e6))
+
+
+@pytest.mark.parametrize('preset', ['mfeval', 'pac2002'])
+def test_floats_and_arrays_go_through_the_same_backend_formulas(params, preset):
+    """Floats use backend.PY, arrays backend.NP: the same values; with the mfeval law a float
+    rho and an array omega broadcast (the no-contact branch included)."""
+    vm = VerticalModel(params, preset)
+    rho = np.array([-0.01, 0.0, 0.005, 0.02, 0.08])
+    om = np.array([0.0, 10.0, 30.0, 60.0, 90.0])
+    arr = vm.force(rho, 0.1, 0.02, om, 500.0, -800.0)
+    one = [vm.force(float(r), 0.1, 0.02, float(o), 500.0, -800.0) for r, o in zip(rho, om,
+                                                                                   strict=True)]
+    assert all(type(v) is float for v in one)
+    np.testing.assert_allclose(arr, one, rtol=1e-15, atol=0.0)
+    for r in (-0.01, 0.02):
+        mixed = vm.force(r, 0.0, 0.0, om)
+        if preset == 'mfeval':                  # omega enters E116 (the pac2002 law has none)
+            assert np.shape(mixed) == om.shape
+        np.testing.assert_allclose(mixed, [vm.force(r, 0.0, 0.0, float(o)) for o in om],
+                                   rtol=1e-15)
