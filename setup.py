@@ -28,7 +28,7 @@ def relative_glob(pattern: str) -> list[str]:
 
 
 CONFIG_FILES = relative_glob('config/*.yaml')
-TIR_FILES = relative_glob(f'{package_name}/data/*.tir')
+TIR_FILES = [*relative_glob(f'{package_name}/data/*.tir'), f'{package_name}/data/TIRES.md']
 TEST_REQUIRES = [
     'pytest', 'pytest-timeout', 'hypothesis', 'ruff>=0.17,<0.18', 'scipy', 'matplotlib',
 ]
@@ -53,7 +53,7 @@ setup(
     license='Apache-2.0',
     python_requires='>=3.10',
     packages=find_packages(exclude=['test', 'test.*', 'bench', 'bench.*']),
-    package_data={package_name: ['py.typed', 'data/*.tir', 'data/config/*.yaml']},
+    package_data={package_name: ['py.typed', 'data/*.tir', 'data/TIRES.md', 'data/config/*.yaml']},
     data_files=[
         ('share/ament_index/resource_index/packages', [f'resource/{package_name}']),
         (f'share/{package_name}', ['package.xml']),

@@ -13,13 +13,15 @@ Places searched, first hit wins:
 
 from collections.abc import Iterator
 from importlib import resources
+import os
 from pathlib import Path
 
 PACKAGE = 'pac2002_ros'
 DEFAULT_TIR = 'pac2002_235_60R16.tir'
 _PACKAGE_DIR = Path(__file__).resolve().parent
 
-__all__ = ['DEFAULT_TIR', 'config_path', 'default_tir_path', 'list_configs', 'tir_path']
+__all__ = ['DEFAULT_TIR', 'config_path', 'default_tir_path', 'list_configs', 'list_tires',
+           'resolve_tir', 'tir_path']
 
 
 def _checkout_dir() -> Path | None:
@@ -97,6 +99,51 @@ def tir_path(name: str = DEFAULT_TIR) -> Path:
 def default_tir_path() -> Path:
     """Return the path of the packaged default tire, ``pac2002_235_60R16.tir``."""
     return tir_path(DEFAULT_TIR)
+
+
+def list_tires() -> list[str]:
+    """Return the file names of the packaged tires (first folder that has any), sorted."""
+    for folder in _search_dirs('tir'):
+        names = sorted(p.name for p in folder.glob('*.tir'))
+        if names:
+            return names
+    return []
+
+
+def resolve_tir(value: str | os.PathLike) -> Path:
+    """Return the .tir file that a ``--tir`` option or ``tir_file`` parameter names.
+
+    Parameters
+    ----------
+    value : str or os.PathLike
+        ``''`` (the packaged default tire), an existing path (``~`` expanded), or the file
+        name of a packaged tire (``pac2002 info --list``), with or without ``.tir``.
+
+    Returns
+    -------
+    pathlib.Path
+        An existing file.
+
+    Raises
+    ------
+    FileNotFoundError
+        When `value` is neither an existing file nor a packaged tire; the message says so
+        and lists the packaged names.
+    """
+    text = os.fspath(value)
+    if text == '':
+        return default_tir_path()
+    path = Path(os.path.expanduser(text))
+    if path.is_file():
+        return path
+    if path.name == text and text not in ('.', '..'):
+        for name in (text, f'{text}.tir'):
+            try:
+                return tir_path(name)
+            except FileNotFoundError:
+                pass
+    raise FileNotFoundError(f'{text}: no such file, and not a packaged tire (packaged: '
+                            f'{", ".join(list_tires()) or "none"})')
 
 
 def config_path(name: str) -> Path:

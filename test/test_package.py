@@ -1,5 +1,7 @@
 """The ament_python skeleton: package.xml, versions, console scripts, data files, resources."""
 
+import dataclasses
+import difflib
 import hashlib
 import importlib.metadata
 import os
@@ -89,10 +91,65 @@ def test_source_data_files():
     assert 'default.yaml' in CONFIGS
 
 
-def test_default_tire_is_the_documented_file():
-    data = resources.default_tir_path().read_bytes()
-    blob = hashlib.sha1(b'blob %d\0' % len(data) + data).hexdigest()  # git hash-object
-    assert blob.startswith(DEFAULT_TIR_BLOB), f'{DEFAULT_TIR} changed (git blob {blob})'
+def test_default_tire_is_the_documented_file_with_insertions_only():
+    original = (ROOT / 'test' / 'data' / 'tir' / DEFAULT_TIR).read_bytes()
+    blob = hashlib.sha1(b'blob %d\0' % len(original) + original).hexdigest()  # git hash-object
+    assert blob.startswith(DEFAULT_TIR_BLOB), f'test copy of {DEFAULT_TIR} changed ({blob})'
+    packaged = resources.default_tir_path().read_text().splitlines()
+    ops = difflib.SequenceMatcher(None, original.decode().splitlines(), packaged,
+                                  autojunk=False).get_opcodes()
+    assert {op[0] for op in ops} == {'equal', 'insert'}, 'the packaged copy changed a line'
+    added = [ln for op in ops if op[0] == 'insert' for ln in packaged[op[3]:op[4]]]
+    keys = [ln.split('=')[0].strip() for ln in added if '=' in ln and not ln.startswith('!')]
+    assert keys == ['FITTYP', 'Q_FZ2', 'LONGITUDINAL_STIFFNESS', 'LATERAL_STIFFNESS', 'Q_A1',
+                    'Q_A2', 'PKY4']
+    assert all(ln.startswith(('!', '$', '[')) or '(added' in ln for ln in added if ln.strip())
+
+
+def test_default_tire_reads_without_warnings_and_evaluates_as_the_original(caplog):
+    from pac2002_ros.model import params as params_module
+    from pac2002_ros.model import read_tir
+
+    params_module._LOGGED.clear()
+    with caplog.at_level('WARNING', logger='pac2002_ros'):
+        p = read_tir(resources.default_tir_path())
+    assert p.warnings == ()
+    assert caplog.records == []
+    assert p.FITTYP == 6
+    q = read_tir(ROOT / 'test' / 'data' / 'tir' / DEFAULT_TIR)
+    assert len(q.warnings) == 2                                   # FITTYP, non-neutral defaults
+    meta = {'source', 'warnings', 'defaults_used'}
+    diff = [f.name for f in dataclasses.fields(p)
+            if f.name not in meta and getattr(p, f.name) != getattr(q, f.name)]
+    assert diff == []
+
+
+PACKAGED_COPIES = ('HMMWV_Pac02Tire.tir', 'MagicFormula52_Parameters.tir', 'mf_185_80R14.tir',
+                   'suv_Pac02Tire.tir')
+
+
+def test_packaged_tires_are_listed_and_byte_identical_to_the_public_files():
+    assert resources.list_tires() == sorted((DEFAULT_TIR, *PACKAGED_COPIES))
+    for name in PACKAGED_COPIES:
+        assert resources.tir_path(name).read_bytes() == \
+            (ROOT / 'test' / 'data' / 'tir' / name).read_bytes(), name
+    assert (ROOT / NAME / 'data' / 'TIRES.md').is_file()       # provenance and licences
+
+
+def test_resolve_tir_takes_paths_and_packaged_names(tmp_path, monkeypatch):
+    assert resources.resolve_tir('') == resources.default_tir_path()
+    hmmwv = resources.tir_path('HMMWV_Pac02Tire.tir')
+    assert resources.resolve_tir('HMMWV_Pac02Tire.tir') == hmmwv
+    assert resources.resolve_tir('HMMWV_Pac02Tire') == hmmwv
+    local = tmp_path / 'HMMWV_Pac02Tire.tir'
+    local.write_text('x')
+    monkeypatch.chdir(tmp_path)
+    assert resources.resolve_tir('HMMWV_Pac02Tire.tir') == Path(local.name)  # file first
+    with pytest.raises(FileNotFoundError, match=r'nope\.tir: no such file, and not a packaged '
+                       r'tire \(packaged: HMMWV_Pac02Tire\.tir, '):
+        resources.resolve_tir('nope.tir')
+    with pytest.raises(FileNotFoundError, match='no such file'):
+        resources.resolve_tir(str(tmp_path / 'sub' / 'x.tir'))
 
 
 @pytest.mark.parametrize('config', CONFIGS)

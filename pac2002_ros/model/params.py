@@ -12,8 +12,8 @@ Policy lives here, once (STYLE §4 "parsing mixed with policy"):
 * required: sections [MODEL], [DIMENSION], [VERTICAL]; keys FNOMIN > 0, UNLOADED_RADIUS > 0;
   LONGVL > 0; every known numeric key finite; scale factors >= 0.
 
-Warnings are logged once per file at read time through `logging.getLogger(__name__)` and kept
-(without the path) in `TireParams.warnings`.
+Warnings are logged through `logging.getLogger(__name__)` once per file and process (a re-read
+of the same file logs nothing) and kept (without the path) in `TireParams.warnings`.
 """
 
 import dataclasses
@@ -147,7 +147,7 @@ def _fittyp(tf: TirFile, values: dict[str, Any], warnings: list[str]) -> int:
     pff = str(values['PROPERTY_FILE_FORMAT']).upper()
     if e is None:
         if pff in ('PAC2002', 'MF_05'):
-            warnings.append(f'FITTYP absent, PROPERTY_FILE_FORMAT {pff!r}: evaluated as MF5.2 '
+            warnings.append(f'no FITTYP, PROPERTY_FILE_FORMAT {pff!r}: read as MF5.2 '
                             '(FITTYP = 6)')
             return 6
         raise TirError(tf.path, tf.section_line('MODEL'), 'FITTYP',
@@ -208,6 +208,22 @@ def _extra(tf: TirFile) -> tuple[tuple[str, str, float | str], ...]:
     return tuple((s, k, v) for (s, k), v in items)
 
 
+_LOGGED: set[tuple[str, str]] = set()   # (file, warning) pairs already logged by this process
+
+
+def _log_once(path: str, warnings: list[str]) -> None:
+    """Log each warning of a file once per process (the node and CLI re-read files).
+
+    Silence them with ``logging.getLogger('pac2002_ros').setLevel(logging.ERROR)`` (the CLI's
+    ``-q``); they stay in `TireParams.warnings` either way.
+    """
+    name = os.path.basename(path) or path
+    for w in warnings:
+        if (path, w) not in _LOGGED:
+            _LOGGED.add((path, w))
+            logger.warning('%s: %s', name, w)
+
+
 def build_params(tf: TirFile) -> TireParams:
     """Interpret a parsed file: SI conversion, defaults, FITTYP policy and validation.
 
@@ -259,9 +275,8 @@ def build_params(tf: TirFile) -> TireParams:
     non_neutral = [n for n in defaults_used if KEY_BY_NAME[n].non_neutral]
     if non_neutral:
         listed = ', '.join(f'{n} = {KEY_BY_NAME[n].default!r}' for n in non_neutral)
-        warnings.append(f'non-neutral defaults used (spec §2.6, MF 6.1 example values): {listed}')
-    for w in warnings:
-        logger.warning('%s: %s', path, w)
+        warnings.append(f'absent keys set to non-neutral defaults (spec §2.6): {listed}')
+    _log_once(path, warnings)
     return TireParams(**values, **_tables(tf, factors), source=path,
                       defaults_used=tuple(defaults_used), warnings=tuple(warnings),
                       extra=_extra(tf))
@@ -319,10 +334,11 @@ def read_tir(path: str | bytes | os.PathLike) -> TireParams:
 def write_tir(params: TireParams, path: str | os.PathLike | None = None) -> str:
     """Write `params` as TeimOrbit text in SI units; optionally save it to `path`.
 
-    Written: every key read from the file (not in `defaults_used`) and every key whose value
-    differs from its default, the tables, and the unknown keys (`extra`), in canonical
-    section order with repr floats (17 significant digits), so read -> write -> read gives
-    equal parameters (`source`, `warnings` aside).
+    Written: FITTYP (always, so the file states its formula set), every key read from the file
+    (not in `defaults_used`) and every key whose value differs from its default, the tables,
+    and the unknown keys (`extra`), in canonical section order with repr floats (17
+    significant digits), so read -> write -> read gives equal values: the parameter sets
+    differ only in `source`, `warnings` and (FITTYP no longer absent) `defaults_used`.
 
     Parameters
     ----------
@@ -340,9 +356,7 @@ def write_tir(params: TireParams, path: str | os.PathLike | None = None) -> str:
     names = []
     for k in KEYS:
         value = getattr(params, k.name)
-        if k.name == 'FITTYP' and k.name in absent and value == 6:
-            continue          # the reader derives 6 again from PROPERTY_FILE_FORMAT
-        if k.name not in absent or value != k.default:
+        if k.name == 'FITTYP' or k.name not in absent or value != k.default:
             names.append(k.name)
     text = write_text(params, names)
     if path is not None:

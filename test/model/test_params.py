@@ -135,7 +135,10 @@ def test_absent_keys_take_defaults_and_are_listed():
     assert p.USE_MODE == 4
 
 
-def test_one_warning_lists_the_non_neutral_defaults(caplog):
+def test_one_warning_lists_the_non_neutral_defaults(caplog, monkeypatch):
+    from pac2002_ros.model import params as params_module
+
+    monkeypatch.setattr(params_module, '_LOGGED', set())
     with caplog.at_level(logging.WARNING, logger='pac2002_ros'):
         p = parse_tir(MINI + 'Q_FZ2 = 0.0\n[ROLLING_COEFFICIENTS]\nQSY1 = 0.0\n', 'w.tir')
     texts = [r.getMessage() for r in caplog.records if 'non-neutral' in r.getMessage()]
@@ -151,11 +154,18 @@ def test_one_warning_lists_the_non_neutral_defaults(caplog):
     assert sum('non-neutral' in w for w in p.warnings) == 1
 
 
-def test_warnings_are_logged_once_per_read(caplog):
+def test_warnings_are_logged_once_per_file_and_process(caplog, monkeypatch):
+    from pac2002_ros.model import params as params_module
+
+    monkeypatch.setattr(params_module, '_LOGGED', set())
     with caplog.at_level(logging.WARNING, logger='pac2002_ros'):
         p = read_tir(DATA / 'HMMWV_Pac02Tire.tir')
+        read_tir(DATA / 'HMMWV_Pac02Tire.tir')       # a re-read logs nothing
     assert len(caplog.records) == len(p.warnings) >= 2
     assert len({r.getMessage() for r in caplog.records}) == len(caplog.records)
+    assert all(r.getMessage().startswith('HMMWV_Pac02Tire.tir: ') for r in caplog.records)
+    assert all(len(r.getMessage()) < 200 for r in caplog.records)
+    assert read_tir(DATA / 'HMMWV_Pac02Tire.tir').warnings == p.warnings   # still kept
 
 
 def test_tyreside_upper_case():
@@ -210,11 +220,6 @@ def test_default_tire_construction():
     assert p.FNOMIN == 4000.0
     assert p.SHAPE == ()
     assert p.extra == ()
-
-
-def test_packaged_default_tire_is_the_shared_copy():
-    packaged = ROOT / 'pac2002_ros' / 'data' / 'pac2002_235_60R16.tir'
-    assert packaged.read_bytes() == (DATA / 'pac2002_235_60R16.tir').read_bytes()
 
 
 # ------------------------------------------------------------------ check_scaling

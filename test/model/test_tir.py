@@ -149,7 +149,9 @@ def test_round_trip(name, tmp_path):
     text = write_tir(p, out)
     assert out.read_text(encoding='utf-8') == text
     q = read_tir(out)
-    assert _data_fields(q) == _data_fields(p)
+    # FITTYP is always written, so it is no longer a default after the round trip
+    assert q.defaults_used == tuple(n for n in p.defaults_used if n != 'FITTYP')
+    assert _data_fields(q) == _data_fields(dataclasses.replace(p, defaults_used=q.defaults_used))
     # the written text is a fixed point: write(read(write(p))) == write(p) up to the source
     assert write_tir(dataclasses.replace(q, source=p.source)) == text
 
@@ -169,7 +171,8 @@ def test_writer_is_si_and_canonical():
     sections = [ln for ln in text.splitlines() if ln.startswith('[')]
     assert sections[:3] == ['[MDI_HEADER]', '[UNITS]', '[MODEL]']
     assert sections.index('[SCALING_COEFFICIENTS]') < sections.index('[ALIGNING_COEFFICIENTS]')
-    assert 'FITTYP' not in text          # absent in the file: the reader derives it again
+    assert 'FITTYP                    = 6' in text   # always written: states its formula set
+    assert not any('FITTYP' in w for w in parse_tir(text).warnings)   # no FITTYP warning
 
 
 def test_writer_uses_17_significant_digits():
