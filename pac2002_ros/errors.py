@@ -66,3 +66,7 @@ class ModelInputError(Pac2002Error, ValueError):
 
 class FitError(Pac2002Error):
     """The data cannot identify a fitting stage."""
+
+
+class UsageError(Pac2002Error, ValueError):
+    """A command-line usage error or a missing optional dependency (``pac2002 CMD: error:``)."""

@@ -71,6 +71,6 @@ def test_cli_plot_without_matplotlib(tmp_path, capsys, monkeypatch):
                  str(tmp_path / 'x.png')])
     assert code == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert err[-1] == ("pac2002: error: plotting needs matplotlib: pip install "
+    assert err[-1] == ("pac2002 plot: error: plotting needs matplotlib: pip install "
                        "'pac2002_ros[plot]' (or pip install matplotlib)")
     assert not (tmp_path / 'x.png').exists()

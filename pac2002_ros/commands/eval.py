@@ -1,6 +1,7 @@
 """``pac2002 eval``: steady-state evaluation of a CSV of operating points (issue 2).
 
-Input CSV: a header with ``Fz,kappa,alpha,gamma,phit,Vx`` (optional ``P,omega``), SI units,
+Input CSV: a header with ``Fz,kappa,alpha,gamma,phit,Vx`` (optional ``P,omega``; names
+case-insensitive; ``,`` ``;`` or tab separated), SI units (``--deg``: alpha, gamma in degrees),
 ISO-W.  Output CSV: the 30 columns of ``COLUMNS`` (MFeval names and order), rows in input
 order.  Other input columns are ignored.
 """
@@ -14,20 +15,25 @@ import sys
 
 import numpy as np
 
+from pac2002_ros.commands import DEG_HELP, TIR_HELP
+from pac2002_ros.csv_input import check_angles, read_csv
 from pac2002_ros.errors import ModelInputError
 from pac2002_ros.model.modes import PRESETS
 from pac2002_ros.model.params import read_tir
 from pac2002_ros.model.steady_state import COLUMNS, evaluate
+from pac2002_ros.resources import resolve_tir
 
 REQUIRED = ('Fz', 'kappa', 'alpha', 'gamma', 'phit', 'Vx')
 OPTIONAL = ('P', 'omega')
+ANGLES = ('alpha', 'gamma')
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the ``eval`` options."""
-    parser.add_argument('--tir', required=True, help='tyre property file (.tir)')
+    parser.add_argument('--tir', required=True, help=TIR_HELP)
     parser.add_argument('--input', required=True, help='input CSV (Fz,kappa,alpha,gamma,phit,'
-                        'Vx[,P,omega]; SI units)')
+                        'Vx[,P,omega]; SI units, names case-insensitive, , ; or tab separated)')
+    parser.add_argument('--deg', action='store_true', help=DEG_HELP)
     parser.add_argument('--output', default='-', help='output CSV (default: stdout)')
     parser.add_argument('--mode', type=int, default=111,
                         help='MFeval useMode HTU: limits/alpha_star/turn slip (default 111)')
@@ -36,33 +42,25 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='file USE_MODE channel selection 0..4 (default: all, combined)')
 
 
-def read_inputs(path: str) -> dict[str, np.ndarray]:
-    """Read the input CSV into float arrays; errors name the file, line and column."""
-    with open(path, newline='', encoding='utf-8-sig') as fh:
-        reader = csv.reader(fh)
-        try:
-            header = [h.strip() for h in next(reader)]
-        except StopIteration:
-            raise ModelInputError(f'{path}: empty file') from None
-        missing = [c for c in REQUIRED if c not in header]
-        if missing:
-            raise ModelInputError(f'{path}:1: missing column(s) {", ".join(missing)} '
-                                  f'(need {",".join(REQUIRED)}, optional {",".join(OPTIONAL)})')
-        idx = {c: header.index(c) for c in REQUIRED + OPTIONAL if c in header}
-        cols: dict[str, list[float]] = {c: [] for c in idx}
-        for lineno, row in enumerate(reader, start=2):
-            if not row or all(not x.strip() for x in row):
-                continue
-            for c, i in idx.items():
-                try:
-                    cols[c].append(float(row[i]))
-                except (IndexError, ValueError):
-                    value = row[i] if i < len(row) else ''
-                    raise ModelInputError(f'{path}:{lineno}: column {c}: not a number: '
-                                          f'{value!r}') from None
-    if not cols['Fz']:
+def read_inputs(path: str, degrees: bool = False) -> dict[str, np.ndarray]:
+    """Read the input CSV into float arrays (`pac2002_ros.csv_input` rules).
+
+    Column names are case-insensitive, the delimiter is ``,`` ``;`` or tab; `degrees`
+    converts alpha and gamma from degrees. Errors name the file, line and column.
+    """
+    table = read_csv(path, ModelInputError, 'input file')
+    idx = table.index(REQUIRED + OPTIONAL)
+    missing = [c for c in REQUIRED if idx[c] is None]
+    if missing:
+        raise ModelInputError(f'{path}:1: missing column(s) {", ".join(missing)} '
+                              f'(need {",".join(REQUIRED)}, optional {",".join(OPTIONAL)}; '
+                              f'have {",".join(table.header)})')
+    if not table.rows:
         raise ModelInputError(f'{path}: no data rows')
-    return {c: np.asarray(v) for c, v in cols.items()}
+    cols = {c: np.asarray(table.column(c, j, ModelInputError)) for c, j in idx.items()
+            if j is not None}
+    check_angles(cols, ANGLES, degrees, path)
+    return cols
 
 
 def write_outputs(path: str, out) -> None:
@@ -80,8 +78,8 @@ def write_outputs(path: str, out) -> None:
 
 def main(args: argparse.Namespace) -> int:
     """Run ``pac2002 eval``."""
-    params = read_tir(args.tir)
-    x = read_inputs(args.input)
+    params = read_tir(resolve_tir(args.tir))
+    x = read_inputs(args.input, args.deg)
     out = evaluate(params, x['Fz'], x['kappa'], x['alpha'], x['gamma'], x['phit'], x['Vx'],
                    x.get('P'), x.get('omega'), mode=args.mode, preset=args.preset,
                    use_mode=args.use_mode)

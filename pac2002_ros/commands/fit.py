@@ -16,6 +16,8 @@ import dataclasses
 import logging
 import sys
 
+from pac2002_ros.commands import DEG_HELP
+
 logger = logging.getLogger(__name__)
 
 
@@ -25,8 +27,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='measurements: Fz,kappa,alpha,gamma,Vx + any of Fx,Fy,Mz,Mx,My '
                         '(SI units, ISO-W signs; optional sweep label column)')
     parser.add_argument('--template', required=True, metavar='TIR',
-                        help='start .tir: supplies everything not fitted (dimensions, FNOMIN, '
-                        'vertical, ranges) and, with --start template, the start values')
+                        help='start .tir (a path or a packaged tire name): supplies everything '
+                        'not fitted (dimensions, FNOMIN, vertical, ranges) and, with --start '
+                        'template, the start values')
     parser.add_argument('--output', required=True, metavar='TIR', help='fitted .tir to write')
     parser.add_argument('--start', choices=('template', 'generic'), default='template',
                         help="start coefficients: the template's or generic car/truck values "
@@ -50,9 +53,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--stages', default=None,
                         help='comma-separated subset of longitudinal,lateral,aligning,'
                         'combined,refine,overturning,rolling (default all)')
-    parser.add_argument('-q', '--quiet', action='store_true', help='no progress on stderr')
-    parser.add_argument('-v', '--verbose', action='count', default=argparse.SUPPRESS,
-                        help='more log output')
+    parser.add_argument('--deg', action='store_true', help=DEG_HELP)
 
 
 def _progress(line: str) -> None:
@@ -73,8 +74,10 @@ def main(args: argparse.Namespace) -> int:
         if bad:
             raise FitError(f'unknown stage(s) {", ".join(bad)}; known: '
                            f'{", ".join(STAGE_BY_NAME)}')
-    template = read_tir(args.template)
-    data = read_measurements(args.data)
+    from pac2002_ros.resources import resolve_tir
+
+    template = read_tir(resolve_tir(args.template))
+    data = read_measurements(args.data, degrees=args.deg)
     result = fit(data, template, start=args.start, generic=args.generic, program=args.program,
                  loss=args.loss, stages=stages, max_nfev=args.max_nfev, max_rows=args.max_rows,
                  progress=None if args.quiet else _progress)
@@ -95,7 +98,7 @@ def main(args: argparse.Namespace) -> int:
 
             plot_fit(data, result.params, args.report, start=result.start)
         except ImportError as err:
-            print(f'pac2002: error: --report: {err}; {args.output} was written',
+            print(f'pac2002 fit: error: --report: {err}; {args.output} was written',
                   file=sys.stderr)
             return code or 1
         if not args.quiet:

@@ -12,11 +12,14 @@ from __future__ import annotations
 import argparse
 import sys
 
+from pac2002_ros.commands import DEG_HELP, TIR_HELP
+from pac2002_ros.errors import UsageError
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the ``plot`` options."""
     parser.add_argument('--tir', action='append', required=True, metavar='FILE',
-                        help='tyre property file (.tir); repeat to overlay several')
+                        help=TIR_HELP + '; repeat to overlay several')
     parser.add_argument('--output', required=True, metavar='FIG',
                         help='image file (.png, .pdf, .svg, ...)')
     parser.add_argument('--data', metavar='CSV', default=None,
@@ -27,28 +30,27 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--mode', type=int, default=111,
                         help='MFeval useMode used for the curves (default 111)')
     parser.add_argument('--title', default=None, help='figure title')
+    parser.add_argument('--deg', action='store_true', help=DEG_HELP + ' (--data)')
 
 
 def main(args: argparse.Namespace) -> int:
     """Run ``pac2002 plot``; return the exit code."""
     from pac2002_ros.model.params import read_tir
+    from pac2002_ros.resources import resolve_tir
 
     try:
         import matplotlib  # noqa: F401
     except ImportError:
         from pac2002_ros.plot import INSTALL_HINT
 
-        print(f'pac2002: error: {INSTALL_HINT}', file=sys.stderr)
-        return 2
+        raise UsageError(INSTALL_HINT) from None
     from pac2002_ros.fit.data import read_measurements
     from pac2002_ros.plot import plot_tires
 
     if args.label and len(args.label) != len(args.tir):
-        print(f'pac2002: error: {len(args.label)} --label for {len(args.tir)} --tir',
-              file=sys.stderr)
-        return 2
-    params = [read_tir(path) for path in args.tir]
-    data = read_measurements(args.data) if args.data else None
+        raise UsageError(f'{len(args.label)} --label for {len(args.tir)} --tir')
+    params = [read_tir(resolve_tir(path)) for path in args.tir]
+    data = read_measurements(args.data, degrees=args.deg) if args.data else None
     plot_tires(params, args.output, labels=args.label, data=data, mode=args.mode,
                title=args.title)
     print(f'pac2002 plot: wrote {args.output}', file=sys.stderr)

@@ -12,7 +12,8 @@ import sys
 
 import numpy as np
 
-from pac2002_ros.errors import ModelInputError
+from pac2002_ros.commands import TIR_HELP
+from pac2002_ros.errors import ModelInputError, UsageError
 from pac2002_ros.model.transient import MODELS
 from pac2002_ros.scenarios import (
     FX,
@@ -36,7 +37,7 @@ PLOT_HINT = "--plot needs matplotlib: pip install 'pac2002_ros[plot]'"
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the options of ``pac2002 simulate`` to ``parser``."""
-    parser.add_argument('--tir', required=True, help='tyre property file (.tir)')
+    parser.add_argument('--tir', required=True, help=TIR_HELP)
     parser.add_argument('--scenario', required=True, choices=SCENARIOS,
                         help='TMPT scenario (spec §6): parking T1, spin_up T2, '
                              'slip_sweep_180 T3, mu_step T4, brake_cycle T5')
@@ -58,10 +59,11 @@ def main(args: argparse.Namespace) -> int:
     Model and file errors propagate as ``Pac2002Error`` (``cli.main`` reports them).
     """
     from pac2002_ros.model.params import read_tir
+    from pac2002_ros.resources import resolve_tir
 
     if not (math.isfinite(args.dt) and args.dt > 0.0):
         raise ModelInputError(f'--dt must be a finite number > 0 s, got {args.dt!r}')
-    params = read_tir(args.tir)
+    params = read_tir(resolve_tir(args.tir))
     result = run(args.scenario, params, model=args.model, dt=args.dt, turn_slip=args.turn_slip,
                  preset=args.preset)
     if args.output:
@@ -73,8 +75,7 @@ def main(args: argparse.Namespace) -> int:
         try:
             plot(result, args.plot)
         except ImportError:
-            print(f'pac2002: error: {PLOT_HINT}', file=sys.stderr)
-            return 2
+            raise UsageError(PLOT_HINT) from None
     return 0
 
 

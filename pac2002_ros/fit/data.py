@@ -1,6 +1,7 @@
 """Measurement tables for identification: CSV reading and writing, sweep classification.
 
-CSV format (one header line, comma separated, '#' starts a comment line):
+CSV format (one header line, ',' ';' or tab separated, names case-insensitive, '#' starts a
+comment line; `pac2002_ros.csv_input`):
 
 * required inputs, SI and ISO-W as the model: ``Fz`` [N] (load magnitude, > 0), ``kappa`` [-]
   (longitudinal slip, braking < 0), ``alpha`` [rad] (slip angle, a positive alpha gives a
@@ -23,6 +24,7 @@ import os
 import numpy as np
 import numpy.typing as npt
 
+from pac2002_ros.csv_input import check_angles, read_csv
 from pac2002_ros.errors import FitError
 
 logger = logging.getLogger(__name__)
@@ -160,13 +162,16 @@ def make_measurements(
     return m if ok.all() else m.subset(ok)
 
 
-def read_measurements(path: str | os.PathLike) -> Measurements:
+def read_measurements(path: str | os.PathLike, degrees: bool = False) -> Measurements:
     """Read a measurement CSV (format in the module docstring).
 
     Parameters
     ----------
     path : str or PathLike
-        CSV file.
+        CSV file (``,`` ``;`` or tab separated; `pac2002_ros.csv_input`).
+    degrees : bool, optional
+        alpha and gamma are in degrees (converted to radians); without it a column that
+        looks like degrees draws a warning.
 
     Returns
     -------
@@ -180,52 +185,29 @@ def read_measurements(path: str | os.PathLike) -> Measurements:
         (the message names file, line and column).
     """
     path = os.fspath(path)
-    try:
-        with open(path, newline='', encoding='utf-8-sig') as f:
-            lines = [(i + 1, ln) for i, ln in enumerate(f) if ln.strip()
-                     and not ln.lstrip().startswith('#')]
-    except OSError as err:
-        raise FitError(f'{path}: cannot read measurement file: {err.strerror}') from err
-    if not lines:
-        raise FitError(f'{path}: empty measurement file (no header line)')
-    rows = list(csv.reader([ln for _, ln in lines]))
-    header = [h.strip() for h in rows[0]]
-    lower = {h.lower(): i for i, h in enumerate(header)}
-    canon = {name: lower.get(name.lower()) for name in (*INPUTS, *CHANNELS, SWEEP)}
+    table = read_csv(path, FitError, 'measurement file')
+    canon = table.index((*INPUTS, *CHANNELS, SWEEP))
     missing = [name for name in INPUTS if canon[name] is None]
     if missing:
-        raise FitError(f'{path}:{lines[0][0]}: missing required column(s) '
+        raise FitError(f'{path}: missing required column(s) '
                        f'{", ".join(missing)} (need {", ".join(INPUTS)}; have '
-                       f'{", ".join(header)})')
+                       f'{", ".join(table.header)})')
     present = [c for c in CHANNELS if canon[c] is not None]
     if not present:
-        raise FitError(f'{path}:{lines[0][0]}: no measured channel column; need at least one '
+        raise FitError(f'{path}: no measured channel column; need at least one '
                        f'of {", ".join(CHANNELS)}')
-    data: dict[str, list[float]] = {name: [] for name in (*INPUTS, *present)}
-    labels: list[str] = []
-    for (lineno, _), row in zip(lines[1:], rows[1:], strict=True):
-        for name in data:
-            j = canon[name]
-            cell = row[j].strip() if j is not None and j < len(row) else ''
-            data[name].append(_number(cell, path, lineno, name))
-        if canon[SWEEP] is not None:
-            j = canon[SWEEP]
-            labels.append(row[j].strip() if j < len(row) else '')
-    if not rows[1:]:
+    if not table.rows:
         raise FitError(f'{path}: no data rows after the header')
+    data = {name: np.asarray(table.column(name, canon[name], FitError, na=True))
+            for name in (*INPUTS, *present)}
+    check_angles(data, ('alpha', 'gamma'), degrees, path)
+    labels: list[str] = []
+    if canon[SWEEP] is not None:
+        j = canon[SWEEP]
+        labels = [row[j].strip() if j < len(row) else '' for _, row in table.rows]
     return make_measurements(*(data[name] for name in INPUTS),
                              channels={c: data[c] for c in present},
                              sweep=tuple(labels), source=path)
-
-
-def _number(cell: str, path: str, lineno: int, column: str) -> float:
-    """Parse one CSV cell; empty, 'nan', 'NA' -> NaN; anything else non-numeric raises."""
-    if cell == '' or cell.lower() in ('nan', 'na', 'n/a', 'none', 'null'):
-        return math.nan
-    try:
-        return float(cell)
-    except ValueError:
-        raise FitError(f'{path}:{lineno}: column {column}: not a number: {cell!r}') from None
 
 
 def write_measurements(m: Measurements, path: str | os.PathLike) -> None:

@@ -147,8 +147,7 @@ def _fittyp(tf: TirFile, values: dict[str, Any], warnings: list[str]) -> int:
     pff = str(values['PROPERTY_FILE_FORMAT']).upper()
     if e is None:
         if pff in ('PAC2002', 'MF_05'):
-            warnings.append(f'no FITTYP, PROPERTY_FILE_FORMAT {pff!r}: read as MF5.2 '
-                            '(FITTYP = 6)')
+            warnings.append(f'no FITTYP; {pff} file read as MF5.2 (FITTYP 6)')
             return 6
         raise TirError(tf.path, tf.section_line('MODEL'), 'FITTYP',
                        f'absent, and PROPERTY_FILE_FORMAT {pff!r} is not PAC2002 or MF_05: '
@@ -217,6 +216,8 @@ def _log_once(path: str, warnings: list[str]) -> None:
     Silence them with ``logging.getLogger('pac2002_ros').setLevel(logging.ERROR)`` (the CLI's
     ``-q``); they stay in `TireParams.warnings` either way.
     """
+    if not logger.isEnabledFor(logging.WARNING):
+        return                            # silenced: log them when asked again, unsilenced
     name = os.path.basename(path) or path
     for w in warnings:
         if (path, w) not in _LOGGED:
@@ -274,8 +275,8 @@ def build_params(tf: TirFile) -> TireParams:
         warnings.append(f"TYRESIDE {values['TYRESIDE']!r} is not LEFT, RIGHT or UNKNOWN")
     non_neutral = [n for n in defaults_used if KEY_BY_NAME[n].non_neutral]
     if non_neutral:
-        listed = ', '.join(f'{n} = {KEY_BY_NAME[n].default!r}' for n in non_neutral)
-        warnings.append(f'absent keys set to non-neutral defaults (spec §2.6): {listed}')
+        warnings.append(f'{len(non_neutral)} absent keys take non-neutral defaults (spec §2.6, '
+                        f'values in pac2002 info): {" ".join(non_neutral)}')
     _log_once(path, warnings)
     return TireParams(**values, **_tables(tf, factors), source=path,
                       defaults_used=tuple(defaults_used), warnings=tuple(warnings),

@@ -62,7 +62,7 @@ def test_bad_files_are_refused_with_located_messages(tmp_path, lines, needle):
 
 
 def test_missing_file(tmp_path):
-    with pytest.raises(FitError, match='cannot read'):
+    with pytest.raises(FitError, match='no such measurement file'):
         read_measurements(tmp_path / 'nope.csv')
 
 
