@@ -8,8 +8,10 @@ table a few times per second, a summary at the end, and saves a plot when matplo
 installed. It ends by itself after ``--duration`` seconds.
 
 The maneuver is kinematic, not a vehicle simulation: a car (1500 kg, wheelbase 2.7 m, track
-1.6 m, CG 0.55 m high) drives a left curve at 20 m/s, brakes in the curve at up to 6 m/s²
-with the front wheels at more brake slip than the rear ones, and rolls out straight. Wheel
+1.6 m, CG 0.55 m high) drives a left curve at 20 m/s, brakes in the curve down to 10 m/s
+(2.8 m/s² at the default 12 s; the phases scale with ``--duration``, the deceleration with
+them, at most 6 m/s²) with the front wheels at more brake slip than the rear ones, and rolls
+out straight at 10 m/s. The speed never comes near the tire's low-speed range (VXLOW). Wheel
 velocities follow from the body speed, yaw rate and a linear-bicycle side slip; loads from
 static weight plus longitudinal and lateral load transfer; wheel spin from a brake-slip
 target.
@@ -95,9 +97,11 @@ class Maneuver:
         self.T = duration
         self.R = radius if callable(radius) else (lambda Fz, omega: radius)
         self.car = car
-        self.V0 = 20.0
+        self.V0 = 20.0               # speed of the curve [m/s]
+        self.V_end = 10.0            # speed after braking, kept in the roll-out [m/s]
         self.delta_max = 0.045       # front steer [rad]
-        self.ax_max = -6.0           # braking deceleration [m/s²]
+        # braking deceleration [m/s²]: the brake trapezoid's integral is 0.3·T (see `body`)
+        self.ax_max = -min(6.0, (self.V0 - self.V_end) / (0.3 * duration))
 
     def phase(self, t: float) -> str:
         """Name of the phase at time t [s]."""
@@ -118,7 +122,7 @@ class Maneuver:
         A, B, C, D = 0.25 * T, 0.3 * T, 0.55 * T, 0.6 * T
         brake = _ramp(t, A, B) - _ramp(t, C, D)
         u = self.V0 + self.ax_max * (_ramp_integral(t, A, B) - _ramp_integral(t, C, D))
-        return max(u, 1.0), steer, self.ax_max * brake, brake
+        return max(u, self.V_end), steer, self.ax_max * brake, brake   # max: rounding only
 
     def inputs(self, t: float) -> dict[str, WheelInput]:
         """Every wheel's twist and load at time t [s]."""
@@ -170,6 +174,7 @@ class ManeuverDriver:
         self.slip: dict[str, tuple[float, ...] | None] = {w: None for w in wheels}
         self.received = dict.fromkeys(wheels, 0)
         self.samples: dict[str, list[tuple[float, ...]]] = {w: [] for w in wheels}
+        self.sent: dict[str, WheelInput | None] = {w: None for w in wheels}   # last published
         self._lines = 0
 
     def elapsed(self) -> float:
@@ -177,25 +182,27 @@ class ManeuverDriver:
         return 0.0 if self.t0 is None else time.monotonic() - self.t0
 
     def record(self, t: float) -> None:
-        """Keep (t, Fx, Fy, Fz, Mz, kappa, alpha) of every wheel for the summary and plot."""
+        """Keep (t, Fx, Fy, Fz, Mz, kappa, alpha, Vx) of every wheel for the summary, plot."""
         for w in self.wheels:
-            f, s = self.latest[w], self.slip[w]
+            f, s, u = self.latest[w], self.slip[w], self.sent[w]
             if f is not None and (self.samples[w] or f[2] > 0.0):   # from the first load on
                 k, a = (s[0], s[1]) if s is not None else (0.0, 0.0)
-                self.samples[w].append((t, f[0], f[1], f[2], f[5], k, a))
+                self.samples[w].append((t, f[0], f[1], f[2], f[5], k, a,
+                                        u.Vx if u is not None else math.nan))
 
     def table(self) -> list[str]:
         """Return the live console table (one line per wheel)."""
         t = self.elapsed()
-        out = [f't = {t:5.2f} s  {self.maneuver.phase(t):<13}   Fx [N]    Fy [N]    Fz [N]'
-               '  Mz [N m]   kappa  alpha [deg]']
+        out = [f't = {t:5.2f} s  {self.maneuver.phase(t):<13}  Vx [m/s]   Fx [N]    Fy [N]'
+               '    Fz [N]  Mz [N m]   kappa  alpha [deg]']
         for w in self.wheels:
-            f, s = self.latest[w], self.slip[w]
+            f, s, u = self.latest[w], self.slip[w], self.sent[w]
             if f is None:
                 out.append(f'  {w:<26} (no wrench yet)')
                 continue
             k, a = (s[0], math.degrees(s[1])) if s is not None else (math.nan, math.nan)
-            out.append(f'  {w:<26}{f[0]:9.1f} {f[1]:9.1f} {f[2]:9.1f} {f[5]:9.2f} '
+            vx = u.Vx if u is not None else math.nan
+            out.append(f'  {w:<19}{vx:9.2f} {f[0]:9.1f} {f[1]:9.1f} {f[2]:9.1f} {f[5]:9.2f} '
                        f'{k:7.3f} {a:11.2f}')
         return out
 
@@ -216,15 +223,16 @@ class ManeuverDriver:
                    for w in self.wheels)
 
     def plot(self, path: Path) -> Path | None:
-        """Save Fx, Fy, Fz, Mz of every wheel over time as a PNG; None without matplotlib."""
+        """Save Fx, Fy, Fz, Mz, slips and speed of every wheel over time as a PNG (or None)."""
         try:
             import matplotlib
             matplotlib.use('Agg')
             import matplotlib.pyplot as plt
         except ImportError:
             return None
-        names = ('Fx [N]', 'Fy [N]', 'Fz [N]', 'Mz [N m]')
-        fig, axes = plt.subplots(len(names), 1, sharex=True, figsize=(8, 9))
+        names = ('Fx [N]', 'Fy [N]', 'Fz [N]', 'Mz [N m]', 'kappa [-]', 'alpha [rad]',
+                 'Vx [m/s]')
+        fig, axes = plt.subplots(len(names), 1, sharex=True, figsize=(8, 13))
         for w in self.wheels:
             data = self.samples[w]
             if not data:
@@ -324,6 +332,7 @@ def make_driver(maneuver: Maneuver, wheels: Sequence[str], input_hz: float,
             return
         msg.header.stamp = node.get_clock().now().to_msg()
         for w, u in maneuver.inputs(t).items():
+            demo.sent[w] = u
             msg.header.frame_id = w
             msg.twist.linear.x, msg.twist.linear.y = u.Vx, u.Vy
             msg.twist.angular.y, msg.twist.angular.z = u.omega, u.yaw_rate
@@ -339,10 +348,26 @@ def make_driver(maneuver: Maneuver, wheels: Sequence[str], input_hz: float,
     return node
 
 
-def summary_lines(demo: ManeuverDriver, stats: dict[str, int], rate_hz: float) -> list[str]:
-    """End-of-run summary: per-wheel peaks and the node's step statistics."""
+def summary_lines(demo: ManeuverDriver, stats: dict[str, int], rate_hz: float,
+                  run_s: float, max_burst: int) -> list[str]:
+    """End-of-run summary: per-wheel peaks and speeds, and where every model step went.
+
+    Parameters
+    ----------
+    demo : ManeuverDriver
+        The driver's records.
+    stats : dict
+        The tire node's counters (``TireNode.stats``).
+    rate_hz : float
+        The node's step rate [Hz].
+    run_s : float
+        Time the node ran [s] (from its start to the end of the demo).
+    max_burst : int
+        Most wrenches one timer callback publishes (``node.MAX_BURST``).
+    """
     out = ['', f'summary ({demo.maneuver.T:g} s maneuver):',
-           '  wheel  wrenches  max|Fx| [N]  max|Fy| [N]  Fz min..max [N]   max |F|/Fz']
+           '  wheel  wrenches  Vx min..max [m/s]  max|Fx| [N]  max|Fy| [N]  Fz min..max [N]'
+           '  max |F|/Fz']
     for w in demo.wheels:
         d = demo.samples[w]
         if not d:
@@ -351,14 +376,27 @@ def summary_lines(demo: ManeuverDriver, stats: dict[str, int], rate_hz: float) -
         fx = max(abs(x[1]) for x in d)
         fy = max(abs(x[2]) for x in d)
         fz = [x[3] for x in d]
+        vx = [x[7] for x in d if math.isfinite(x[7])] or [math.nan]
         use = max(math.hypot(x[1], x[2]) / x[3] for x in d if x[3] > 0.0) if max(fz) > 0 else 0
-        out.append(f'  {w:<6} {demo.received[w]:9d}  {fx:11.1f}  {fy:11.1f}  '
-                   f'{min(fz):7.0f}..{max(fz):<7.0f}  {use:10.3f}')
-    t = max(demo.elapsed(), 1e-9)
-    out.append(f'  tire node: {stats.get("published", 0)} wrenches per wheel, '
-               f'{stats.get("steps", 0)} model steps (~{stats.get("steps", 0) / t:.0f} Hz of '
-               f'{rate_hz:g}), {stats.get("rejected", 0)} inputs rejected, '
-               f'{stats.get("nonfinite", 0)} non-finite outputs')
+        out.append(f'  {w:<6} {demo.received[w]:9d}  {min(vx):8.2f}..{max(vx):<8.2f} '
+                   f'{fx:11.1f}  {fy:11.1f}  {min(fz):7.0f}..{max(fz):<7.0f}  {use:10.3f}')
+    steps, published = stats.get('steps', 0), stats.get('published', 0)
+    ticks = stats.get('ticks', 0)
+    run_s = max(run_s, 1e-9)
+    out.append(f'  tire node: {steps} model steps per wheel in {run_s:.2f} s '
+               f'({steps / run_s:.0f} Hz of {rate_hz:g}; {ticks} timer callbacks)')
+    out.append(f'    = {published} published as wrenches (one per step)')
+    out.append(f'    + {steps - published} skipped: a callback more than {max_burst} steps late '
+               "integrates them all but publishes only the last one's wrench")
+    out.append(f'  {stats.get("clamped", 0)} gaps longer than max_catchup (clock time not '
+               f'integrated), {stats.get("rejected", 0)} inputs rejected, '
+               f'{stats.get("nonfinite", 0)} non-finite outputs, {stats.get("errors", 0)} '
+               'model errors')
+    lost = [published - demo.received[w] for w in demo.wheels]
+    out.append(f'  the demo received {min(demo.received.values())}..'
+               f'{max(demo.received.values())} of the {published} wrenches per wheel '
+               f'({min(lost)}..{max(lost)} published before its subscription matched or still '
+               'in flight at the end)')
     return out
 
 
@@ -380,7 +418,8 @@ def _setup_env() -> None:
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog='tire_demo', description='Tire node on 4 wheels (fl fr rl rr) fed by a '
-        'braking-in-a-turn maneuver; prints a live table and a summary, saves a plot.')
+        'braking-in-a-turn maneuver (20 -> 10 m/s); prints a live table and a summary, saves '
+        'a plot.')
     p.add_argument('--duration', type=float, default=12.0, help='maneuver length [s] (12)')
     p.add_argument('--rate-hz', type=float, default=1000.0, help='tire node rate_hz (1000)')
     p.add_argument('--input-hz', type=float, default=100.0,
@@ -414,7 +453,7 @@ def main(args: Sequence[str] | None = None) -> int:
     from rclpy.parameter import Parameter
 
     from pac2002_ros.errors import Pac2002Error
-    from pac2002_ros.node import TireNode, make_executor
+    from pac2002_ros.node import MAX_BURST, TireNode, make_executor
 
     rclpy.init(args=[])
     nodes: list[Any] = []
@@ -434,10 +473,12 @@ def main(args: Sequence[str] | None = None) -> int:
             executor.add_node(n)
         print(f'tire_demo: tire {tire.config.tir_path}, model {opts.model}, '
               f'{opts.rate_hz:g} Hz, ROS_DOMAIN_ID={os.environ["ROS_DOMAIN_ID"]}', flush=True)
-        t_end = time.monotonic() + opts.duration + 10.0   # + discovery
+        t_start = time.monotonic()
+        t_end = t_start + opts.duration + 10.0   # + discovery
         while rclpy.ok() and not driver.done and time.monotonic() < t_end:
             executor.spin_once(timeout_sec=0.1)
         stats = dict(tire.stats)
+        run_s = time.monotonic() - t_start
     except KeyboardInterrupt:
         print('\ntire_demo: interrupted', file=sys.stderr)
         return 130
@@ -448,7 +489,7 @@ def main(args: Sequence[str] | None = None) -> int:
         for n in reversed(nodes):
             n.destroy_node()
         rclpy.try_shutdown()
-    for line in summary_lines(driver, stats, opts.rate_hz):
+    for line in summary_lines(driver, stats, opts.rate_hz, run_s, MAX_BURST):
         print(line)
     if not opts.no_plot:
         path = Path(opts.plot) if opts.plot else Path(tempfile.gettempdir()) / 'tire_demo.png'
