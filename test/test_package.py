@@ -136,6 +136,12 @@ def test_packaged_tires_are_listed_and_byte_identical_to_the_public_files():
     assert (ROOT / NAME / 'data' / 'TIRES.md').is_file()       # provenance and licences
 
 
+def test_node_tir_file_takes_every_packaged_name():
+    ros_params = pytest.importorskip('pac2002_ros.ros_params')
+    for name in resources.list_tires():
+        assert ros_params.resolve_tir(name) == resources.tir_path(name)
+
+
 def test_resolve_tir_takes_paths_and_packaged_names(tmp_path, monkeypatch):
     assert resources.resolve_tir('') == resources.default_tir_path()
     hmmwv = resources.tir_path('HMMWV_Pac02Tire.tir')
@@ -215,7 +221,8 @@ def wheel(tmp_path_factory):
 @pytest.mark.slow
 def test_wheel_ships_package_data(wheel):
     names = set(zipfile.ZipFile(wheel).namelist())
-    wanted = [f'{NAME}/py.typed', f'{NAME}/data/{DEFAULT_TIR}',
+    wanted = [f'{NAME}/py.typed', f'{NAME}/data/{DEFAULT_TIR}', f'{NAME}/data/TIRES.md',
+              *(f'{NAME}/data/{t}' for t in PACKAGED_COPIES),
               *(f'{NAME}/data/config/{c}' for c in CONFIGS)]
     missing = [w for w in wanted if w not in names]
     assert not missing, f'{wheel.name} lacks package data {missing}'
@@ -230,7 +237,8 @@ def test_wheel_installs_share_files(wheel):
     wanted = [
         f'share/ament_index/resource_index/packages/{NAME}',
         f'share/{NAME}/package.xml',
-        f'share/{NAME}/tir/{DEFAULT_TIR}',
+        f'share/{NAME}/tir/{DEFAULT_TIR}', f'share/{NAME}/tir/TIRES.md',
+        *(f'share/{NAME}/tir/{t}' for t in PACKAGED_COPIES),
         *(f'share/{NAME}/config/{c}' for c in CONFIGS),
     ]
     missing = [w for w in wanted if data + w not in names]
