@@ -349,7 +349,7 @@ def make_driver(maneuver: Maneuver, wheels: Sequence[str], input_hz: float,
 
 
 def summary_lines(demo: ManeuverDriver, stats: dict[str, int], rate_hz: float,
-                  run_s: float, max_burst: int) -> list[str]:
+                  run_s: float) -> list[str]:
     """End-of-run summary: per-wheel peaks and speeds, and where every model step went.
 
     Parameters
@@ -362,8 +362,6 @@ def summary_lines(demo: ManeuverDriver, stats: dict[str, int], rate_hz: float,
         The node's step rate [Hz].
     run_s : float
         Time the node ran [s] (from its start to the end of the demo).
-    max_burst : int
-        Most wrenches one timer callback publishes (``node.MAX_BURST``).
     """
     out = ['', f'summary ({demo.maneuver.T:g} s maneuver):',
            '  wheel  wrenches  Vx min..max [m/s]  max|Fx| [N]  max|Fy| [N]  Fz min..max [N]'
@@ -385,11 +383,13 @@ def summary_lines(demo: ManeuverDriver, stats: dict[str, int], rate_hz: float,
     run_s = max(run_s, 1e-9)
     out.append(f'  tire node: {steps} model steps per wheel in {run_s:.2f} s '
                f'({steps / run_s:.0f} Hz of {rate_hz:g}; {ticks} timer callbacks)')
-    out.append(f'    = {published} published as wrenches (one per step)')
-    out.append(f'    + {steps - published} skipped: a callback more than {max_burst} steps late '
-               "integrates them all but publishes only the last one's wrench")
-    out.append(f'  {stats.get("clamped", 0)} gaps longer than max_catchup (clock time not '
-               f'integrated), {stats.get("rejected", 0)} inputs rejected, '
+    unpublished = stats.get('unpublished', steps - published)
+    out.append(f'    = {published} published as wrenches (one each)')
+    out.append(f'    + {unpublished} integrated without a wrench of their own (a long catch-up '
+               'publishes only its last step\'s; README "Stepping and time")')
+    skipped = f' ({stats["skipped"]} grid steps not integrated)' if 'skipped' in stats else ''
+    out.append(f'  {stats.get("clamped", 0)} gaps longer than max_catchup{skipped}, '
+               f'{stats.get("rejected", 0)} inputs rejected, '
                f'{stats.get("nonfinite", 0)} non-finite outputs, {stats.get("errors", 0)} '
                'model errors')
     lost = [published - demo.received[w] for w in demo.wheels]
@@ -453,7 +453,7 @@ def main(args: Sequence[str] | None = None) -> int:
     from rclpy.parameter import Parameter
 
     from pac2002_ros.errors import Pac2002Error
-    from pac2002_ros.node import MAX_BURST, TireNode, make_executor
+    from pac2002_ros.node import TireNode, make_executor
 
     rclpy.init(args=[])
     nodes: list[Any] = []
@@ -489,7 +489,7 @@ def main(args: Sequence[str] | None = None) -> int:
         for n in reversed(nodes):
             n.destroy_node()
         rclpy.try_shutdown()
-    for line in summary_lines(driver, stats, opts.rate_hz, run_s, MAX_BURST):
+    for line in summary_lines(driver, stats, opts.rate_hz, run_s):
         print(line)
     if not opts.no_plot:
         path = Path(opts.plot) if opts.plot else Path(tempfile.gettempdir()) / 'tire_demo.png'

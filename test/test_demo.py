@@ -44,12 +44,16 @@ def _driver(received: int) -> ManeuverDriver:
 def test_summary_accounts_for_every_step_and_wrench():
     stats = {'steps': 12006, 'published': 9809, 'ticks': 9000, 'rejected': 0, 'clamped': 1,
              'nonfinite': 0, 'errors': 0}
-    text = '\n'.join(summary_lines(_driver(9800), stats, 1000.0, 12.5, 10))
+    text = '\n'.join(summary_lines(_driver(9800), stats, 1000.0, 12.5))
     assert '12006 model steps per wheel in 12.50 s' in text
     assert '= 9809 published as wrenches' in text
-    assert '+ 2197 skipped' in text                      # 12006 = 9809 + 2197
-    assert 'more than 10 steps late' in text
-    assert '1 gaps longer than max_catchup' in text
+    assert '+ 2197 integrated without a wrench' in text    # 12006 = 9809 + 2197
+    assert '1 gaps longer than max_catchup,' in text
+    # a node that counts unpublished and skipped steps itself (stepping.StepClock)
+    stats.update(unpublished=2197, skipped=40)
+    text = '\n'.join(summary_lines(_driver(9800), stats, 1000.0, 12.5))
+    assert '+ 2197 integrated without a wrench' in text
+    assert '1 gaps longer than max_catchup (40 grid steps not integrated)' in text
     assert 'received 9800..9800 of the 9809 wrenches per wheel (9..9 ' in text
     assert 'Vx min..max' in text
     assert '10.00..20.00' in text

@@ -17,7 +17,8 @@ fence marks how it is checked (``<!-- readme-test: MARK -->``); without one a ``
   after an option is its parser's choices / default (the first choice is the default of an
   optional option);
 * ``skip (reason)``: not run (the set-up commands themselves, a ROS installation);
-* ``yaml`` blocks are parsed; unmarked ``text`` blocks are prose (e.g. the file layout).
+* ``yaml`` blocks are parsed; unmarked ``text`` blocks and blocks without a language are
+  prose (e.g. the file layout, a diagram).
 
 Any other language fails, so that a new block gets a decision.
 """
@@ -167,7 +168,7 @@ def test_every_block_is_found_and_decided():
     assert len(BLOCKS) >= 10
     for line, lang, mark, _ in BLOCKS:
         assert mark in ('', 'skip', 'checkout', 'ros', 'synopsis'), f'line {line}: mark {mark}'
-        assert lang in ('bash', 'python', 'text', 'yaml'), f'line {line}: language {lang!r}'
+        assert lang in ('bash', 'python', 'text', 'yaml', ''), f'line {line}: language {lang!r}'
 
 
 def _param(block: tuple[int, str, str, str]) -> object:
@@ -189,7 +190,7 @@ def test_readme_block(block, workdir):
         yaml = pytest.importorskip('yaml')
         assert yaml.safe_load(code) is not None
         return
-    if lang == 'text':
+    if lang in ('text', ''):
         return                                                 # prose, e.g. the layout
     if mark == 'ros':
         pytest.importorskip('rclpy')
