@@ -13,7 +13,7 @@ import sys
 import numpy as np
 
 from pac2002_ros.commands import TIR_HELP
-from pac2002_ros.errors import ModelInputError, UsageError
+from pac2002_ros.errors import ModelInputError
 from pac2002_ros.model.transient import MODELS
 from pac2002_ros.scenarios import (
     FX,
@@ -75,6 +75,8 @@ def main(args: argparse.Namespace) -> int:
         try:
             plot(result, args.plot)
         except ImportError:
+            from pac2002_ros.errors import UsageError
+
             raise UsageError(PLOT_HINT) from None
     return 0
 
