@@ -49,12 +49,15 @@ class CsvTable:
         Line number (1-based) and cells of each data row.
     delimiter : str
         The delimiter found.
+    header_line : int
+        Line number of the header (after comment lines).
     """
 
     path: str
     header: list[str]
     rows: list[tuple[int, list[str]]]
     delimiter: str
+    header_line: int = 1
 
     def index(self, names: Sequence[str]) -> dict[str, int | None]:
         """Return the column index of each name (case-insensitive), None when absent."""
@@ -139,7 +142,7 @@ def read_csv(path: str | os.PathLike, error: type[Pac2002Error], what: str = 'CS
     header = [h.strip() for h in rows[0]]
     data = [(n, r) for (n, _), r in zip(lines[1:], rows[1:], strict=True)
             if any(c.strip() for c in r)]
-    return CsvTable(name, header, data, delimiter)
+    return CsvTable(name, header, data, delimiter, lines[0][0])
 
 
 def check_angles(cols: dict[str, np.ndarray], names: Sequence[str], degrees: bool,

@@ -239,3 +239,24 @@ def test_tir_warnings_once_per_process_and_q_silences_them(tmp_path, caplog, mon
     assert main(argv) == 0
     assert tire_warnings() == []                 # once per file and process
     logging.getLogger('pac2002_ros').setLevel(logging.NOTSET)
+
+
+def test_measurements_share_the_csv_rules(tmp_path, caplog):
+    from pac2002_ros.errors import FitError
+    from pac2002_ros.fit.data import read_measurements
+
+    p = tmp_path / 'm.csv'
+    p.write_text('# rig export\nFZ;Kappa;ALPHA;gamma;vx;fy\n4000;0;2,5;0;16;-2000\n'
+                 '4000;0;5;0;16;-3500\n')
+    m = read_measurements(p, degrees=True)
+    assert m.alpha == pytest.approx(np.radians([2.5, 5.0]))
+    assert m.channels['Fy'].tolist() == [-2000.0, -3500.0]
+    with caplog.at_level(logging.WARNING, logger='pac2002_ros'):
+        read_measurements(p)
+    assert any('column alpha' in r.getMessage() for r in caplog.records)
+    p.write_text('# rig export\nFz|kappa|alpha|gamma|Vx|Fy\n')
+    with pytest.raises(FitError, match=r'm\.csv:2: cannot tell the column delimiter'):
+        read_measurements(p)
+    p.write_text('# x\nFz,kappa,alpha,Vx,Fy\n4000,0,0,16,0\n')
+    with pytest.raises(FitError, match=r'm\.csv:2: missing required column\(s\) gamma'):
+        read_measurements(p)

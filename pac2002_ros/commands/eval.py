@@ -52,7 +52,8 @@ def read_inputs(path: str, degrees: bool = False) -> dict[str, np.ndarray]:
     idx = table.index(REQUIRED + OPTIONAL)
     missing = [c for c in REQUIRED if idx[c] is None]
     if missing:
-        raise ModelInputError(f'{path}:1: missing column(s) {", ".join(missing)} '
+        raise ModelInputError(f'{path}:{table.header_line}: missing column(s) '
+                              f'{", ".join(missing)} '
                               f'(need {",".join(REQUIRED)}, optional {",".join(OPTIONAL)}; '
                               f'have {",".join(table.header)})')
     if not table.rows:

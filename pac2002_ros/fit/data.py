@@ -189,13 +189,13 @@ def read_measurements(path: str | os.PathLike, degrees: bool = False) -> Measure
     canon = table.index((*INPUTS, *CHANNELS, SWEEP))
     missing = [name for name in INPUTS if canon[name] is None]
     if missing:
-        raise FitError(f'{path}: missing required column(s) '
+        raise FitError(f'{path}:{table.header_line}: missing required column(s) '
                        f'{", ".join(missing)} (need {", ".join(INPUTS)}; have '
                        f'{", ".join(table.header)})')
     present = [c for c in CHANNELS if canon[c] is not None]
     if not present:
-        raise FitError(f'{path}: no measured channel column; need at least one '
-                       f'of {", ".join(CHANNELS)}')
+        raise FitError(f'{path}:{table.header_line}: no measured channel column; need at '
+                       f'least one of {", ".join(CHANNELS)}')
     if not table.rows:
         raise FitError(f'{path}: no data rows after the header')
     data = {name: np.asarray(table.column(name, canon[name], FitError, na=True))
