@@ -14,10 +14,14 @@
     max_catchup: 0.1                # [s] longest clock gap integrated in one callback
     output_point: contact           # contact | wheel_center
     slip_decimation: 10             # W/slip with every 10th wrench; 1 = all, 0 = none
+    road_height: 0.0                # [m] hub input: the road is z = road_height, normal +z
     wheel:
       mu: 1.0                       # multiplies LMUX and LMUY of this wheel
       frame_id: wheel_contact
       vertical: load                # load (W/load) | deflection (W/deflection)
+      input: road                   # read-only; road (W/twist, W/load, ...) | hub (W/odom)
+      tir_file: ''                  # '' = the node's tir_file
+      side: ''                      # left | right ('' = the file's TYRESIDE, no mirroring)
     # scaling:                      # scale factors over the .tir's values (default: the file's)
     #   LMUX: 1.0
     #   LMUY: 1.0

@@ -1,7 +1,8 @@
 # The tire node for a four-wheel car (wheels fl fr rl rr), standard ROS 2 params file:
 #   ros2 run pac2002_ros tire_node --ros-args --params-file <share>/pac2002_ros/config/four_wheel.yaml
 #   python -m pac2002_ros.node --ros-args --params-file config/four_wheel.yaml
-# Topics: fl/twist fl/load fl/camber fl/deflection -> fl/wrench fl/slip, and so on.
+# Topics: fl/twist fl/load fl/camber fl/deflection -> fl/wrench fl/slip, and so on
+# (or, with fl.input: hub, fl/odom -> fl/wrench; README "Wiring a simulator").
 /**:
   ros__parameters:
     wheels: [fl, fr, rl, rr]
@@ -14,19 +15,32 @@
     max_catchup: 0.1
     output_point: contact
     slip_decimation: 10
+    road_height: 0.0                # hub input: the road plane z = road_height [m]
     fl:
       mu: 1.0                       # e.g. 0.5 for a wheel on a wet patch (mu-split)
       frame_id: fl_contact
       vertical: load
+      input: road                   # road (W/twist, W/load, ...) | hub (W/odom)
+      tir_file: ''                  # '' = the node's tir_file
+      side: left                    # mirrored (spec 1.5) where it differs from TYRESIDE
     fr:
       mu: 1.0
       frame_id: fr_contact
       vertical: load
+      input: road                   # road (W/twist, W/load, ...) | hub (W/odom)
+      tir_file: ''                  # '' = the node's tir_file
+      side: right                   # mirrored (spec 1.5) where it differs from TYRESIDE
     rl:
       mu: 1.0
       frame_id: rl_contact
       vertical: load
+      input: road                   # road (W/twist, W/load, ...) | hub (W/odom)
+      tir_file: ''                  # '' = the node's tir_file
+      side: left                    # mirrored (spec 1.5) where it differs from TYRESIDE
     rr:
       mu: 1.0
       frame_id: rr_contact
       vertical: load
+      input: road                   # road (W/twist, W/load, ...) | hub (W/odom)
+      tir_file: ''                  # '' = the node's tir_file
+      side: right                   # mirrored (spec 1.5) where it differs from TYRESIDE

@@ -19,15 +19,20 @@ import sys
 import time
 from typing import Any
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from nav_msgs.msg import Odometry
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
+from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException, ParameterNotDeclaredException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.serialization import deserialize_message
 
-from pac2002_ros import ros_io, ros_params
+from pac2002_ros import diagnostics, ros_io, ros_params
 from pac2002_ros.errors import Pac2002Error
+from pac2002_ros.model.hub import hub_kinematics_one, road_wrench_one
 from pac2002_ros.ros_io import (
     INPUT_QOS,
     OUTPUT_QOS,
@@ -44,6 +49,8 @@ from pac2002_ros.ros_io import (
 from pac2002_ros.ros_params import NodeConfig
 
 NODE_NAME = 'tire_node'
+TOPIC_ODOM = 'odom'                  # hub input: W/odom (nav_msgs/Odometry)
+TOPIC_DIAGNOSTICS = '/diagnostics'
 EXECUTORS = ('events', 'single')
 WARN_PERIOD_S = 5.0          # throttle of the per-wheel input warnings [s] (steady time)
 SPIN_BATCH = 1000            # spin_once calls between two Context.ok() checks (node.spin)
@@ -59,6 +66,15 @@ def _default_factory(name: str, params: Sequence[Any], **kwargs: Any) -> Any:
     from pac2002_ros.model.transient import make_model
 
     return make_model(name, params, **kwargs)
+
+
+def parse_odometry(data: bytes) -> tuple[str, tuple, tuple, tuple, tuple]:
+    """``(frame_id, position, orientation xyzw, linear, angular)`` of a serialized Odometry."""
+    m = deserialize_message(data, Odometry)
+    p, q = m.pose.pose.position, m.pose.pose.orientation
+    v, w = m.twist.twist.linear, m.twist.twist.angular
+    return (m.header.frame_id, (p.x, p.y, p.z), (q.x, q.y, q.z, q.w), (v.x, v.y, v.z),
+            (w.x, w.y, w.z))
 
 
 def _model_types() -> tuple[Any, Any]:
@@ -150,7 +166,8 @@ class TireNode(Node):
         # outputs, failed model steps. Invariant: steps == published + unpublished.
         self.stats = {'ticks': 0, 'steps': 0, 'published': 0, 'unpublished': 0,
                       'rejected': 0, 'clamped': 0, 'skipped': 0, 'jumps_back': 0,
-                      'nonfinite': 0, 'errors': 0}
+                      'nonfinite': 0, 'errors': 0, 'late': 0}
+        self._init_hub_and_diagnostics(cfg)
         self._wrench_pubs = []
         self._slip_pubs = []
         for i, w in enumerate(cfg.wheels):
@@ -158,6 +175,10 @@ class TireNode(Node):
                 ros_io.WrenchStamped, wheel_topic(w, TOPIC_WRENCH), OUTPUT_QOS))
             self._slip_pubs.append(self.create_publisher(
                 ros_io.Float64MultiArray, wheel_topic(w, TOPIC_SLIP), OUTPUT_QOS))
+            if cfg.input[i] == 'hub':   # the wheel body's pose and twist (README)
+                self.create_subscription(Odometry, wheel_topic(w, TOPIC_ODOM),
+                                         self._odom_cb(i), INPUT_QOS, raw=True)
+                continue
             # raw (serialized) inputs: ros_io parses the few doubles needed (~1 µs)
             self.create_subscription(ros_io.TwistStamped, wheel_topic(w, TOPIC_TWIST),
                                      self._twist_cb(i), INPUT_QOS, raw=True)
@@ -167,6 +188,7 @@ class TireNode(Node):
                                      self._camber_cb(i), INPUT_QOS, raw=True)
             self.create_subscription(ros_io.Float64, wheel_topic(w, TOPIC_DEFLECTION),
                                      self._deflection_cb(i), INPUT_QOS, raw=True)
+        self._last_rows: list[tuple[float, ...]] | None = None
         self.add_pre_set_parameters_callback(self._pre_set)
         self.add_on_set_parameters_callback(self._on_set)
         self.add_post_set_parameters_callback(self._post_set)
@@ -188,18 +210,23 @@ class TireNode(Node):
         return self._model
 
     def _build_model(self, cfg: NodeConfig) -> Any:
-        """Build the model of `cfg` (fresh transient states)."""
-        return self._factory(cfg.transient_model, list(cfg.wheel_params),
-                             n_wheels=len(cfg.wheels), turn_slip=cfg.turn_slip,
-                             preset=cfg.preset)
+        """Build the model of `cfg` (fresh transient states), mirrored wheels wrapped."""
+        model = self._factory(cfg.transient_model, list(cfg.wheel_params),
+                              n_wheels=len(cfg.wheels), turn_slip=cfg.turn_slip,
+                              preset=cfg.preset)
+        if any(cfg.mirror):   # spec §1.5: W.side differs from the tire's TYRESIDE
+            from pac2002_ros.model.side import MirroredModel
+
+            model = MirroredModel(model, cfg.mirror)
+        return model
 
     @staticmethod
     def _vertical_models(cfg: NodeConfig) -> list[Any]:
-        """VerticalModel per wheel in ``deflection`` mode (None for ``load`` wheels)."""
+        """VerticalModel per wheel in ``deflection`` or hub mode (None for ``load`` wheels)."""
         from pac2002_ros.model.vertical import VerticalModel
 
-        return [VerticalModel(p, cfg.preset) if v == 'deflection' else None
-                for p, v in zip(cfg.wheel_params, cfg.vertical, strict=True)]
+        return [VerticalModel(p, cfg.preset) if v == 'deflection' or m == 'hub' else None
+                for p, v, m in zip(cfg.wheel_params, cfg.vertical, cfg.input, strict=True)]
 
     def set_parameters_atomically(self, parameter_list: list[Any]) -> SetParametersResult:
         """As rclpy's, naming the undeclared parameters (rclpy 7.1.6 reports an empty list).
@@ -252,7 +279,7 @@ class TireNode(Node):
                 if a is not b:
                     self._model.set_params(i, b)   # states kept
         if cand.frame_id != old.frame_id:
-            self._out.set_frames(cand.frame_id)
+            self._out.set_frames(self._frames(cand))
         self._vertical = vertical
         self._cfg = cand
 
@@ -268,6 +295,7 @@ class TireNode(Node):
     def _rejected(self, i: int, topic: str, reason: str, value: Any) -> None:
         """Count and report a rejected input message (throttled)."""
         self.stats['rejected'] += 1
+        self._wheel_rejected[i] += 1
         self._warn('in:' + topic, i, f'{wheel_topic(self._cfg.wheels[i], topic)}: {reason} '
                    f'({value}); message ignored, last good value kept')
 
@@ -318,7 +346,8 @@ class TireNode(Node):
         cfg, inp = self._cfg, self._inputs
         timeout = round(cfg.input_timeout * _NS)
         for i in range(self._n):
-            src = inp.load_ns[i] if cfg.vertical[i] == 'load' else inp.deflection_ns[i]
+            src = inp.load_ns[i] if (cfg.vertical[i] == 'load' and cfg.input[i] == 'road') \
+                else inp.deflection_ns[i]   # deflection and hub input: Fz from rho
             tw = inp.twist_ns[i]
             ok = tw > 0 and src > 0 and (
                 timeout == 0 or (now - tw <= timeout and now - src <= timeout))
@@ -333,11 +362,12 @@ class TireNode(Node):
                                'publishing a zero wrench, transient states reset')
             if not (tw and src):
                 w = cfg.wheels[i]
-                self._warn('missing', i, f'{w}: waiting for {w}/{TOPIC_TWIST} and '
-                           f'{w}/{cfg.vertical[i]}; publishing a zero wrench')
+                need = (f'{w}/{TOPIC_ODOM}' if cfg.input[i] == 'hub'
+                        else f'{w}/{TOPIC_TWIST} and {w}/{cfg.vertical[i]}')
+                self._warn('missing', i, f'{w}: waiting for {need}; publishing a zero wrench')
             if not ok:
                 self._fz[i] = 0.0
-            elif cfg.vertical[i] == 'load':
+            elif cfg.vertical[i] == 'load' and cfg.input[i] == 'road':
                 self._fz[i] = inp.Fz[i]
             else:   # Fz from deflection (vertical.py), E116 terms from the last step
                 self._fz[i] = float(self._vertical[i].force(
@@ -380,6 +410,9 @@ class TireNode(Node):
                        f'(pause or time jump); integrating only {n_max * h / _NS:.6g} s')
             n, t = n_max, now - n_max * h
         self._update_live(now)
+        if n > 1:
+            self.stats['late'] += 1
+        t_cpu = time.perf_counter()
         wheel = self._wheel
         dt = h / _NS
         step = self._step_rows
@@ -399,6 +432,7 @@ class TireNode(Node):
             if self.context.ok():
                 raise
             return   # shutdown (SIGINT/SIGTERM) during the callback: publishing is over
+        self._step_times.append(time.perf_counter() - t_cpu)
         stats = self.stats
         stats['ticks'] += 1
         stats['steps'] += n
@@ -426,8 +460,10 @@ class TireNode(Node):
         cfg, out, live, pubs = self._cfg, self._out, self._live, self._wrench_pubs
         fill = out.fill_wrench
         center = cfg.output_point == 'wheel_center'
+        hub = self._hub
         dec = cfg.slip_decimation
         slip = dec > 0 and self.stats['published'] % dec == 0
+        self._last_rows = rows
         fxy = self._last_fxy
         for i, r in enumerate(rows):
             Fx, Fy, Fz, Mx, My, Mz = v = r[:6]
@@ -437,6 +473,8 @@ class TireNode(Node):
                 v = (0.0,) * 6
             elif (Fx + Fy + Fz + Mx + My + Mz + Rl) * 0.0 != 0.0:     # NaN or Inf somewhere
                 v = self._nonfinite(i, v)
+            elif hub[i] is not None:   # hub input: road on wheel, at the centre, fixed frame
+                v = self._hub_wrench(i, v)
             elif center:
                 v = (Fx, Fy, Fz, *ros_io.to_wheel_center(Fx, Fy, Mx, My, Rl), Mz)
             pubs[i].publish(fill(i, sec, nanosec, *v))
@@ -449,6 +487,8 @@ class TireNode(Node):
     def _model_failed(self, err: Exception) -> Any:
         """Handle a model step that raised (never seen in the tests): reset, zeros, log."""
         self.stats['errors'] += 1
+        for i in range(self._n):
+            self._wheel_errors[i] += 1
         self._model.reset()
         self.get_logger().error(f'tire model step failed: {type(err).__name__}: {err}; '
                                 'published zeros, transient states reset',
@@ -458,11 +498,107 @@ class TireNode(Node):
     def _nonfinite(self, i: int, v: tuple[float, ...]) -> tuple[float, ...]:
         """Last guard: a non-finite model output becomes a zero wrench and a state reset."""
         self.stats['nonfinite'] += 1
+        self._wheel_errors[i] += 1
         self._model.reset(self._mask[i])
         self.get_logger().error(f'{self._cfg.wheels[i]}: non-finite model output {v}; '
                                 'published zeros, transient states reset',
                                 throttle_duration_sec=WARN_PERIOD_S)
         return (0.0,) * 6
+
+    # ----------------------------------------------------------------- hub input (issue 10)
+
+    def _init_hub_and_diagnostics(self, cfg: NodeConfig) -> None:
+        """State of the hub-input wheels and of /diagnostics (called once from __init__)."""
+        n = len(cfg.wheels)
+        # per hub wheel: (HubKinematics, wheel-centre position) of the last accepted W/odom
+        self._hub: list[Any] = [None] * n
+        self._hub_frame = [''] * n          # header.frame_id of the last accepted W/odom
+        self._wheel_rejected = [0] * n
+        self._wheel_errors = [0] * n
+        self._step_times: list[float] = []
+        self._status_book = diagnostics.StatusBook(self.get_name(), cfg.wheels)
+        self._diag_pub = self.create_publisher(DiagnosticArray, TOPIC_DIAGNOSTICS, 10)
+        self._diag_timer = self.create_timer(diagnostics.PERIOD_S, self._on_diagnostics,
+                                             clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def _frames(self, cfg: NodeConfig) -> list[str]:
+        """header.frame_id per wheel: W.frame_id, or the W/odom frame for hub wheels."""
+        return [self._hub_frame[i] if cfg.input[i] == 'hub' and self._hub_frame[i] else f
+                for i, f in enumerate(cfg.frame_id)]
+
+    def _odom_cb(self, i: int) -> Callable[[bytes], None]:
+        inp = self._inputs
+
+        def cb(data: bytes) -> None:
+            try:
+                frame, pos, quat, lin, ang = parse_odometry(data)
+            except Exception as err:   # unreadable bytes: a rejected message, never a crash
+                self._rejected(i, TOPIC_ODOM, 'unreadable message', type(err).__name__)
+                return
+            cfg = self._cfg
+            k = hub_kinematics_one(pos, quat, lin, ang, cfg.road_height,
+                                   cfg.wheel_params[i].UNLOADED_RADIUS)
+            if not k.valid:
+                self._rejected(i, TOPIC_ODOM, 'not finite, overflowing, or not a unit '
+                               'quaternion', f'position={pos} orientation={quat}')
+                return
+            reason = inp.set_twist(i, k.Vx, k.Vy, k.omega, k.yaw_rate, self._rx_ns)
+            if reason is not None:
+                self._rejected(i, TOPIC_ODOM, reason, f'Vx={k.Vx} Vy={k.Vy} Ω={k.omega} '
+                               f'ψ̇={k.yaw_rate}')
+                return
+            inp.gamma[i] = k.gamma
+            inp.rho[i] = k.rho                   # 0 when lifted: Fz = 0, states reset
+            inp.rho_dot[i] = k.rho_dot
+            inp.deflection_ns[i] = self._rx_ns
+            self._hub[i] = (k, pos)
+            if frame != self._hub_frame[i]:
+                self._hub_frame[i] = frame
+                self._out.set_frames(self._frames(cfg))
+        return cb
+
+    def _hub_wrench(self, i: int, v: tuple[float, ...]) -> tuple[float, ...]:
+        """Model wrench at C (contact axes) -> road on wheel at the centre, fixed frame."""
+        k, pos = self._hub[i]
+        f, m = road_wrench_one(k.axes, k.contact, pos, v[:3], v[3:6])
+        return (*f, *m)
+
+    def _on_diagnostics(self) -> None:
+        """Publish /diagnostics: one status per wheel and one for the node (steady 1 Hz)."""
+        cfg, book = self._cfg, self._status_book
+        statuses = []
+        fz, inp = self._fz, self._inputs
+        for i in range(self._n):
+            src = inp.load_ns[i] if (cfg.vertical[i] == 'load' and cfg.input[i] == 'road') \
+                else inp.deflection_ns[i]
+            slips = self._last_slips(i)
+            side = cfg.side[i] or f'as measured ({cfg.wheel_tires[i].TYRESIDE})'
+            if cfg.mirror[i]:
+                side += ', mirrored'
+            statuses.append(book.wheel_status(i, diagnostics.WheelSample(
+                received=bool(inp.twist_ns[i] and src), live=self._live[i],
+                lifted=self._live[i] and fz[i] <= 0.0, rejected=self._wheel_rejected[i],
+                errors=self._wheel_errors[i], Fz=fz[i], kappa=slips[0], alpha=slips[1],
+                tir_file=cfg.wheel_tir_path[i] or cfg.tir_path, side=side,
+                model=cfg.transient_model, input=cfg.input[i])))
+        times, self._step_times = self._step_times, []
+        st = self.stats
+        statuses.append(book.node_status(diagnostics.NodeSample(
+            t_s=time.monotonic(), steps=st['steps'], late_ticks=st['late'],
+            clamps=st['clamped'], step_times_s=times, rate_hz=cfg.rate_hz)))
+        msg = DiagnosticArray()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        for s in statuses:
+            msg.status.append(DiagnosticStatus(
+                level=bytes([s.level]), name=s.name, message=s.message,
+                hardware_id=s.hardware_id,
+                values=[KeyValue(key=k, value=v) for k, v in s.values]))
+        self._diag_pub.publish(msg)
+
+    def _last_slips(self, i: int) -> tuple[float, float]:
+        """kappa, alpha of wheel `i` at the last step (0 before the first)."""
+        last = self._last_rows
+        return (last[i][6], last[i][7]) if last is not None and self._live[i] else (0.0, 0.0)
 
     def destroy_node(self) -> None:
         """Detach the log forwarding, then destroy the node."""

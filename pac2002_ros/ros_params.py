@@ -26,7 +26,7 @@ from typing import Any
 from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 from rclpy.parameter import Parameter
 
-from pac2002_ros.errors import ParamError, TirError
+from pac2002_ros.errors import Pac2002Error, ParamError, TirError
 from pac2002_ros.model.keys import KEY_BY_NAME
 from pac2002_ros.model.params import SCALING_NAMES, TireParams, check_scaling, read_tir
 
@@ -45,17 +45,24 @@ SCALING_PREFIX = 'scaling.'
 MU = 'mu'                  # per wheel: '<W>.mu'
 FRAME_ID = 'frame_id'      # per wheel: '<W>.frame_id'
 VERTICAL = 'vertical'      # per wheel: '<W>.vertical'
+ROAD_HEIGHT = 'road_height'
+INPUT = 'input'            # per wheel: '<W>.input'
+WHEEL_TIR_FILE = 'tir_file'  # per wheel: '<W>.tir_file'
+SIDE = 'side'              # per wheel: '<W>.side'
 
 TRANSIENT_MODELS = ('steady_state', 'stretched_string', 'contact_mass')
 PRESETS = ('mfeval', 'pac2002')
 OUTPUT_POINTS = ('contact', 'wheel_center')
 VERTICAL_MODES = ('load', 'deflection')
+INPUT_MODES = ('road', 'hub')
+SIDES = ('', 'left', 'right')
+ROAD_HEIGHT_MAX = 1.0e6    # |road_height| [m]
 DEFAULT_WHEELS = ('wheel',)
 SCALING_MAX = 1000.0       # descriptor range of scaling.* (raised to the file value if larger)
 MU_MAX = 10.0
 _WHEEL_NAME = re.compile(r'[A-Za-z][A-Za-z0-9_]*\Z')
 _RESERVED_WHEELS = frozenset({'scaling', 'qos_overrides', 'use_sim_time'})
-_MODEL_FIELDS = ('tire', 'transient_model', 'turn_slip', 'preset')
+_MODEL_FIELDS = ('tire', 'wheel_tires', 'mirror', 'transient_model', 'turn_slip', 'preset')
 
 
 @dataclass(frozen=True)
@@ -92,6 +99,9 @@ GLOBAL_SPECS = (
          choices=OUTPUT_POINTS),
     Spec(SLIP_DECIMATION, 'int', 10, 'publish W/slip with every N-th wrench (1 = every '
          'time, 0 = never)', lo=0, hi=1000000),
+    Spec(ROAD_HEIGHT, 'double', 0.0, "hub input: the road is the plane z = road_height [m] "
+         "(normal +z) of each W/odom's header.frame_id", lo=-ROAD_HEIGHT_MAX,
+         hi=ROAD_HEIGHT_MAX),
 )
 WHEEL_SPECS = (
     Spec(MU, 'double', 1.0, 'friction factor of this wheel: multiplies LMUX and LMUY '
@@ -101,6 +111,14 @@ WHEEL_SPECS = (
          "(default '<wheel>_contact')"),
     Spec(VERTICAL, 'str', 'load', "'load': Fz from W/load; 'deflection': Fz from "
          'W/deflection through the tire vertical model', choices=VERTICAL_MODES),
+    Spec(INPUT, 'str', 'road', "'road': wheel states in the road plane (W/twist, W/load, "
+         "W/camber, W/deflection); 'hub': the wheel body's pose and twist (W/odom, "
+         'nav_msgs/Odometry), contact geometry and load computed by the node; read-only',
+         choices=INPUT_MODES, read_only=True),
+    Spec(WHEEL_TIR_FILE, 'str', '', "tire property file of this wheel ('' = the node's "
+         "tir_file); scaling.* apply to the wheels on the node's tire only"),
+    Spec(SIDE, 'str', '', "mounting side 'left' | 'right'; mirrored (spec 1.5) when it "
+         "differs from the file's TYRESIDE; '' = as measured (no mirroring)", choices=SIDES),
 )
 _GLOBAL = {s.name: s for s in GLOBAL_SPECS}
 _WHEEL = {s.name: s for s in WHEEL_SPECS}
@@ -121,8 +139,12 @@ class NodeConfig:
     tir_file : the ``tir_file`` parameter as given; ``tir_path`` the file actually read.
     tire : the tire as read from ``tir_path`` (its own L* values).
     scaling : name -> value of every ``scaling.*`` parameter (applied over the file's).
-    mu, frame_id, vertical : per wheel.
-    wheel_params : per wheel, ``tire`` with ``scaling`` and ``mu`` applied (the model's input).
+    mu, frame_id, vertical, input, side : per wheel.
+    wheel_tir_file, wheel_tir_path : per wheel, ``W.tir_file`` as given and the file read
+        (``tir_path`` when ''); ``wheel_tires`` the tire each wheel runs on.
+    mirror : per wheel, True when ``side`` differs from the tire's TYRESIDE (spec §1.5).
+    road_height : the road plane of hub-input wheels [m].
+    wheel_params : per wheel, its tire with ``scaling`` (node tire only) and ``mu`` applied.
     """
 
     wheels: tuple[str, ...]
@@ -142,6 +164,13 @@ class NodeConfig:
     frame_id: tuple[str, ...]
     vertical: tuple[str, ...]
     wheel_params: tuple[TireParams, ...]
+    road_height: float = 0.0
+    input: tuple[str, ...] = ()
+    side: tuple[str, ...] = ()
+    wheel_tir_file: tuple[str, ...] = ()
+    wheel_tir_path: tuple[str, ...] = ()
+    wheel_tires: tuple[TireParams, ...] = ()
+    mirror: tuple[bool, ...] = ()
 
     def names(self) -> list[str]:
         """Return every ROS parameter name this config owns."""
@@ -239,16 +268,59 @@ def check_wheels(value: object) -> tuple[str, ...]:
     return tuple(value)
 
 
-def _wheel_params(tire: TireParams, scaling: Mapping[str, float], mu: Sequence[float]
-                  ) -> tuple[TireParams, ...]:
-    """Per wheel: `tire` with the scale factors, and LMUX, LMUY multiplied by that wheel's mu."""
+def _wheel_params(tire: TireParams, scaling: Mapping[str, float], mu: Sequence[float],
+                  tires: Sequence[TireParams | None] = ()) -> tuple[TireParams, ...]:
+    """Per wheel: its tire with the scale factors, LMUX, LMUY multiplied by that wheel's mu.
+
+    ``tires[i]`` is wheel i's own tire (``W.tir_file``) or None for the node's `tire`; the
+    ``scaling.*`` values apply to the node's tire only, a wheel's own file keeps its L*.
+    """
     base = dataclasses.replace(tire, **scaling)
-    out: dict[float, TireParams] = {}
-    for m in mu:
-        if m not in out:
-            out[m] = base if m == 1.0 else dataclasses.replace(
-                base, LMUX=scaling['LMUX'] * m, LMUY=scaling['LMUY'] * m)
-    return tuple(out[m] for m in mu)
+    own = list(tires) or [None] * len(mu)
+    out: dict[tuple[int, float], TireParams] = {}
+    res = []
+    for m, t in zip(mu, own, strict=True):
+        key = (id(t), m)
+        if key not in out:
+            b = base if t is None else t
+            out[key] = b if m == 1.0 else dataclasses.replace(b, LMUX=b.LMUX * m,
+                                                              LMUY=b.LMUY * m)
+        res.append(out[key])
+    return tuple(res)
+
+
+def _wheel_tires(values: Sequence[str], names: Sequence[str],
+                 cache: dict[str, tuple[Path, TireParams]] | None = None
+                 ) -> tuple[tuple[str, ...], tuple[TireParams | None, ...]]:
+    """Read each wheel's ``W.tir_file`` ('' = None: the node's tire); ParamError names W."""
+    cache = {} if cache is None else cache
+    paths, tires = [], []
+    for w, v in zip(names, values, strict=True):
+        if v == '':
+            paths.append('')
+            tires.append(None)
+            continue
+        if v not in cache:
+            try:
+                cache[v] = load_tire(v)
+            except ParamError as err:
+                raise ParamError(f'{w}.{WHEEL_TIR_FILE}', v, err.reason) from err
+        path, t = cache[v]
+        paths.append(str(path))
+        tires.append(t)
+    return tuple(paths), tuple(tires)
+
+
+def _sided(cfg: NodeConfig, own: Sequence[TireParams | None]) -> NodeConfig:
+    """`cfg` with wheel_tires, wheel_tir_path and mirror filled in from `own` tires."""
+    from pac2002_ros.model.side import mirror_flags
+
+    tires = tuple(cfg.tire if t is None else t for t in own)
+    try:
+        mirror = mirror_flags(tires, cfg.side)
+    except Pac2002Error as err:
+        raise ParamError(SIDE, cfg.side, str(err)) from err
+    return dataclasses.replace(cfg, wheel_tires=tires, mirror=mirror)
 
 
 def _scaling_spec(name: str, tire_value: float) -> Spec:
@@ -314,13 +386,17 @@ def declare(node: Any) -> NodeConfig:
             spec = dataclasses.replace(s, name=f'{w}.{s.name}',
                                        default=f'{w}_contact' if s.name == FRAME_ID else s.default)
             per[s.name].append(_declare(node, spec))
-    return NodeConfig(
+    paths, own = _wheel_tires(per[WHEEL_TIR_FILE], wheels)
+    cfg = NodeConfig(
         wheels=wheels, tir_file=g[TIR_FILE], tir_path=str(path), tire=tire,
         transient_model=g[TRANSIENT_MODEL], turn_slip=g[TURN_SLIP], preset=g[PRESET],
         rate_hz=g[RATE_HZ], input_timeout=g[INPUT_TIMEOUT], max_catchup=g[MAX_CATCHUP],
         output_point=g[OUTPUT_POINT], slip_decimation=g[SLIP_DECIMATION],
         scaling=MappingProxyType(scaling), mu=tuple(per[MU]), frame_id=tuple(per[FRAME_ID]),
-        vertical=tuple(per[VERTICAL]), wheel_params=_wheel_params(tire, scaling, per[MU]))
+        vertical=tuple(per[VERTICAL]), wheel_params=_wheel_params(tire, scaling, per[MU], own),
+        road_height=g[ROAD_HEIGHT], input=tuple(per[INPUT]), side=tuple(per[SIDE]),
+        wheel_tir_file=tuple(per[WHEEL_TIR_FILE]), wheel_tir_path=paths)
+    return _sided(cfg, own)
 
 
 def _spec_of(cfg: NodeConfig, name: str) -> tuple[Spec | None, int]:
@@ -357,9 +433,11 @@ def apply(cfg: NodeConfig, parameters: Iterable[Parameter]) -> NodeConfig:
         Any value of the batch is invalid: wrong type, NaN/Inf, out of range, unknown choice,
         read-only, unreadable .tir (the message names the parameter).
     """
+    parameters = list(parameters)
     changes: dict[str, Any] = {}
     scaling = dict(cfg.scaling)
-    per = {MU: list(cfg.mu), FRAME_ID: list(cfg.frame_id), VERTICAL: list(cfg.vertical)}
+    per = {MU: list(cfg.mu), FRAME_ID: list(cfg.frame_id), VERTICAL: list(cfg.vertical),
+           INPUT: list(cfg.input), SIDE: list(cfg.side), WHEEL_TIR_FILE: list(cfg.wheel_tir_file)}
     touched = False
     for p in parameters:
         value = p.value
@@ -393,15 +471,39 @@ def apply(cfg: NodeConfig, parameters: Iterable[Parameter]) -> NodeConfig:
         path = str(new_path)
     new = dataclasses.replace(
         cfg, **changes, tir_path=path, tire=tire, scaling=MappingProxyType(scaling),
-        mu=tuple(per[MU]), frame_id=tuple(per[FRAME_ID]), vertical=tuple(per[VERTICAL]))
-    if tire is not cfg.tire or new.scaling != cfg.scaling:
-        new = dataclasses.replace(new, wheel_params=_wheel_params(tire, scaling, new.mu))
+        mu=tuple(per[MU]), frame_id=tuple(per[FRAME_ID]), vertical=tuple(per[VERTICAL]),
+        side=tuple(per[SIDE]), wheel_tir_file=tuple(per[WHEEL_TIR_FILE]))
+    # per-wheel files: read again those named in this batch; the others keep their tire
+    named = {p.name for p in parameters}
+    cache: dict[str, tuple[Path, TireParams]] = {}   # a file named twice is read once
+    fresh_files = [f'{w}.{WHEEL_TIR_FILE}' in named for w in cfg.wheels]
+    own: list[TireParams | None] = []
+    paths = []
+    for i, (w, v) in enumerate(zip(cfg.wheels, new.wheel_tir_file, strict=True)):
+        if v == '':
+            own.append(None)
+            paths.append('')
+        elif not fresh_files[i] and v == cfg.wheel_tir_file[i]:
+            own.append(cfg.wheel_tires[i])
+            paths.append(cfg.wheel_tir_path[i])
+        else:
+            p_, t_ = _wheel_tires([v], [w], cache)
+            t = t_[0]
+            if t == (cfg.wheel_tires[i] if cfg.wheel_tir_file[i] else None):
+                t = cfg.wheel_tires[i]
+            own.append(t)
+            paths.append(p_[0])
+    new = dataclasses.replace(new, wheel_tir_path=tuple(paths))
+    tires_changed = any(a is not (b if b is not None else tire)
+                        for a, b in zip(cfg.wheel_tires, own, strict=True))
+    if tire is not cfg.tire or new.scaling != cfg.scaling or tires_changed:
+        new = dataclasses.replace(new, wheel_params=_wheel_params(tire, scaling, new.mu, own))
     elif new.mu != cfg.mu:   # only mu: wheels whose mu is unchanged keep their object
-        fresh = _wheel_params(tire, scaling, new.mu)
+        fresh = _wheel_params(tire, scaling, new.mu, own)
         new = dataclasses.replace(new, wheel_params=tuple(
             old if m0 == m1 else f
             for old, f, m0, m1 in zip(cfg.wheel_params, fresh, cfg.mu, new.mu, strict=True)))
-    return new
+    return _sided(new, own)
 
 
 def needs_new_model(old: NodeConfig, new: NodeConfig) -> bool:
