@@ -2,7 +2,7 @@
 # SI units throughout; x forward, y left, z up (ISO 8855). Read by pac2002_ros/vehicle/config.py.
 name: sedan
 mass: 1500.0                 # total [kg], unsprung masses included
-cg_to_front_axle: 1.05       # a [m] (60 % of the weight on the front axle)
+cg_to_front_axle: 0.95       # a [m] (65 % of the weight on the front axle)
 cg_height: 0.55              # above the road at static ride height [m]
 inertia: [550.0, 2400.0, 2500.0]   # Ixx Iyy Izz of the whole car about its CG [kg m²]
 wheelbase: 2.7               # [m]
@@ -13,7 +13,7 @@ wheel_inertia: [0.9, 0.9]    # spin inertia per wheel, front / rear [kg m²]
 suspension:
   stiffness: [30000.0, 28000.0]   # per corner, front / rear [N/m]
   damping: [3000.0, 2800.0]       # per corner [N s/m]
-  anti_roll: [30000.0, 12000.0]   # roll stiffness added by the bars, per axle [N m/rad]
+  anti_roll: [70000.0, 35000.0]   # roll stiffness added by the bars, per axle [N m/rad]
 steering:
   ratio: 16.0                # steering wheel angle / road wheel angle [-]
   max_angle: 0.6             # road wheel limit [rad]

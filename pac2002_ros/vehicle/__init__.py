@@ -1,0 +1,1 @@
+"""Closed-loop reference vehicle (MuJoCo) driven through the tire model; no ROS here."""

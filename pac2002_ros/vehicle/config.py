@@ -66,7 +66,7 @@ class Vehicle:
         return x, (0.5 if w[1] == 'l' else -0.5) * self.track[i]
 
     def static_load(self, w: str) -> float:
-        """Static vertical tire load of wheel `w` on a level road [N]."""
+        """Return the static vertical tire load of wheel `w` on a level road [N]."""
         share = self.b / self.wheelbase if self.axle(w) == 0 else self.a / self.wheelbase
         return 0.5 * self.mass * G * share
 

@@ -102,12 +102,12 @@ def run(maneuver: Maneuver, car: Vehicle, tires: Any, dt: float, *, label: str =
     """
     plant, radius = build_plant(car, maneuver, dt)
     maneuver.start(car, dt, radius)
-    n_max = int(round(maneuver.duration / dt))
+    n_max = round(maneuver.duration / dt)
     rows = np.zeros((n_max, len(COLUMNS)))
     wall0 = time.perf_counter()
     next_report = wall0 + progress_period_s
     k = 0
-    for k in range(n_max):   # noqa: B007 - k is the step count afterwards
+    for k in range(n_max):
         st = plant.state()
         c = maneuver.control(st)
         plant.steer_cmd, plant.drive_torque, plant.brake_torque = c.steer, c.drive, c.brake
@@ -164,7 +164,7 @@ def write_csv(result: Result, path: str | Path, every: int = 1) -> Path:
 
 
 def summary_lines(result: Result) -> list[str]:
-    """The metrics summary as text lines."""
+    """Return the metrics summary as text lines."""
     out = [f'{result.maneuver} with {result.vehicle} ({result.tires} tires): '
            f'{result.steps} steps, {result.log["t"][-1]:.2f} s simulated in '
            f'{result.wall_s:.2f} s (real-time factor {result.real_time_factor:.2f})']

@@ -68,7 +68,7 @@ class Maneuver:
         self.speed = SpeedController(car, radius)
 
     def control(self, st: VehicleState) -> Controls:
-        """Controls for the state `st` (default: hold v0 straight)."""
+        """Return the controls for the state `st` (default: hold v0 straight)."""
         drive, brake = self.speed(self.dt, st.speed, self.v0)
         return Controls(0.0, drive, brake)
 
@@ -77,7 +77,7 @@ class Maneuver:
         return {}
 
     def done(self, st: VehicleState) -> bool:
-        """True to end before ``duration``."""
+        """Return True to end before ``duration``."""
         return False
 
     def metrics(self, log: dict[str, np.ndarray]) -> dict[str, float]:
@@ -85,7 +85,7 @@ class Maneuver:
         return {}
 
     def reference(self) -> tuple[np.ndarray, np.ndarray] | None:
-        """The course (x, y) for the plot, if any."""
+        """Return the course (x, y) for the plot, if any."""
         return None
 
 
@@ -132,7 +132,7 @@ class Circle(Maneuver):
         return metrics.understeer(log, self.car.wheelbase, m)
 
     def reference(self):
-        """The circle."""
+        """Return the circle."""
         return self.path.x, self.path.y
 
 
@@ -214,7 +214,7 @@ class DoubleLaneChange(Maneuver):
         return metrics.lane_change(log, self.path.x, self.path.y, self.lanes, self.width)
 
     def reference(self):
-        """The centre line."""
+        """Return the centre line."""
         return self.path.x, self.path.y
 
 
@@ -261,7 +261,7 @@ class MuSplit(Maneuver):
         return self.stopped_at is not None and st.t > self.stopped_at + 0.3
 
     def metrics(self, log: dict[str, np.ndarray]) -> dict[str, float]:
-        """Stopping distance and time, yaw angle and lateral drift at the stop."""
+        """Return the stopping distance and time, yaw angle and lateral drift at the stop."""
         return metrics.braking(log, self.t_brake, self.stop_speed)
 
 
@@ -303,7 +303,7 @@ class Launch(Maneuver):
         return Controls(0.0, T, 0.0)
 
     def metrics(self, log: dict[str, np.ndarray]) -> dict[str, float]:
-        """Times to 50 and 100 km/h, distance, peak acceleration and slip."""
+        """Return the times to 50 and 100 km/h, distance, peak acceleration."""
         return metrics.launch(log, self.t_go)
 
 
@@ -329,7 +329,7 @@ MANEUVERS: dict[str, type[Maneuver]] = {
 
 
 def make_maneuver(name: str, **options: Any) -> Maneuver:
-    """The maneuver `name` of :data:`MANEUVERS` with `options` (ValueError if unknown)."""
+    """Return the maneuver `name` of :data:`MANEUVERS` with `options` (ValueError if unknown)."""
     try:
         cls = MANEUVERS[name]
     except KeyError:

@@ -109,7 +109,7 @@ def lane_change(log: Log, px: np.ndarray, py: np.ndarray,
 
 
 def braking(log: Log, t_brake: float, stop_speed: float) -> dict[str, float]:
-    """Stopping distance and time from brake onset, yaw angle and lateral drift at the stop.
+    """Return the stopping distance and time from brake onset, yaw angle and lateral drift at the stop.
 
     Parameters
     ----------
@@ -154,7 +154,7 @@ def creep(log: Log, settle_s: float) -> dict[str, float]:
 
 
 def launch(log: Log, t_go: float) -> dict[str, float]:
-    """Times to 50 and 100 km/h after release, distance, peak acceleration.
+    """Return the times to 50 and 100 km/h after release, distance, peak acceleration.
 
     Parameters
     ----------

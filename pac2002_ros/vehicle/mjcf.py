@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from pac2002_ros.vehicle.config import G, WHEELS, Vehicle
+from pac2002_ros.vehicle.config import WHEELS, G, Vehicle
 
 STEER_KP = 2.0e6       # steering position servo [N m/rad] (stiff: ~0.02 mrad per 50 N m)
 STEER_ARMATURE = 2.0   # steering system inertia about the kingpin [kg m²]
@@ -40,7 +40,7 @@ def _fmt(*values: float) -> str:
 
 
 def layout(car: Vehicle, loaded_radius: dict[str, float]) -> Layout:
-    """Static geometry of `car` whose tires sit at `loaded_radius` [m] per wheel."""
+    """Return the static geometry of `car` whose tires sit at `loaded_radius` [m] per wheel."""
     wheel_z = tuple(loaded_radius[w] - car.h for w in WHEELS)
     preload = []
     for w in WHEELS:

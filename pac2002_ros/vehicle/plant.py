@@ -25,7 +25,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from pac2002_ros.vehicle.config import G, WHEELS, Vehicle
+from pac2002_ros.vehicle.config import WHEELS, G, Vehicle
 from pac2002_ros.vehicle.mjcf import build_mjcf
 
 BRAKE_OMEGA = 1.0          # smoothing of the service brake's sign near standstill [rad/s]
@@ -120,7 +120,7 @@ class Plant:
         return float(self.data.time)
 
     def reset(self, speed: float = 0.0, rolling_radius: float = 0.32) -> None:
-        """Static ride position, moving straight along +x at `speed` [m/s].
+        """Put the car at static ride height, moving straight along +x at `speed` [m/s].
 
         Parameters
         ----------
@@ -209,10 +209,10 @@ class Plant:
                 hold = -PARK_STIFFNESS * (float(q[qa]) - self._lock[j]) - PARK_DAMPING * om
                 tau += min(max(hold, -lim), lim)
             f[dof] = tau
-        for axle, (l, r) in enumerate(((0, 1), (2, 3))):
-            dz = float(q[self._susp_qpos[l]] - q[self._susp_qpos[r]])
-            f[self._susp_dof[l]] -= self._arb[axle] * dz
-            f[self._susp_dof[r]] += self._arb[axle] * dz
+        for axle, (jl, jr) in enumerate(((0, 1), (2, 3))):
+            dz = float(q[self._susp_qpos[jl]] - q[self._susp_qpos[jr]])
+            f[self._susp_dof[jl]] -= self._arb[axle] * dz
+            f[self._susp_dof[jr]] += self._arb[axle] * dz
         d.ctrl[:] = self.steer_cmd
 
     def step(self) -> None:

@@ -1,10 +1,15 @@
 """Linear single-track (bicycle) reference of a vehicle description, from the tire model.
 
-Axle cornering stiffness ``C = 2·Kya(Fz_static)`` (``evaluate``'s Kya, E44) and axle aligning
-stiffness ``N = 2·∂Mz/∂α`` at α = 0 (central difference of ``evaluate``'s Mz), at the static
-axle loads; steady state of
+Axle cornering stiffness ``C = 2·Kya(Fz_static)`` (``evaluate``'s Kya, E44), axle aligning
+stiffness ``N = 2·∂Mz/∂α`` and camber stiffness ``G = 2·∂Fy/∂γ`` at α = γ = 0 (central
+differences of ``evaluate``), at the static axle loads; the wheels of the reference vehicle
+stay normal to the body (vertical slide suspensions), so their camber is the body's roll
+angle to the road, ``γ = φ = m·h·ay / Σ K_axle`` with each axle's roll stiffness
+``K_axle = 1/(1/(k·t²/2 + K_bar) + 1/(c_z·t²/2))`` (suspension in series with the tires'
+vertical stiffness c_z; roll centre at the road).  Steady state of
 
-    Fy_f + Fy_r = m·ay,    a·Fy_f - b·Fy_r + Mz_f + Mz_r = 0,    Fy = C·α,  Mz = N·α
+    Fy_f + Fy_r = m·ay,    a·Fy_f - b·Fy_r + Mz_f + Mz_r = 0,
+    Fy = C·α + G·φ,  Mz = N·α
 
 (ISO signs: α and Fy of opposite sign).  Then ``δ = L/R - (α_f - α_r)`` gives the understeer
 gradient K = dδ/d(ay) at constant radius and the steady yaw-rate gain ``r/δ = V/(L + K·V²)``
@@ -31,6 +36,9 @@ class SingleTrack(NamedTuple):
     C_rear: float
     N_front: float       # axle aligning stiffness [N m/rad]
     N_rear: float
+    G_front: float       # axle camber stiffness [N/rad]
+    G_rear: float
+    roll_gradient: float   # body roll per lateral acceleration [rad/(m/s²)]
     K: float             # understeer gradient [rad/(m/s²)]
     K_no_Mz: float       # the same without the aligning moments (the textbook formula)
 
@@ -40,7 +48,7 @@ class SingleTrack(NamedTuple):
 
 
 def single_track(car: Vehicle, preset: str = 'mfeval') -> SingleTrack:
-    """The linear single-track model of `car` at its static axle loads.
+    """Return the linear single-track model of `car` at its static axle loads.
 
     Parameters
     ----------
@@ -55,18 +63,27 @@ def single_track(car: Vehicle, preset: str = 'mfeval') -> SingleTrack:
         Stiffnesses and the understeer gradient.
     """
     params = dict(zip(WHEELS, tire_params(car), strict=True))
-    C, N = [0.0, 0.0], [0.0, 0.0]
+    C, N, G, Kt = [0.0, 0.0], [0.0, 0.0], [0.0, 0.0], [0.0, 0.0]
     for w, P in params.items():
         i = car.axle(w)
-        Fz = np.array([car.static_load(w)] * 3)
-        alpha = np.array([0.0, -D_ALPHA, D_ALPHA])
-        o = evaluate(P, Fz, 0.0, alpha, preset=preset)
+        Fz = np.array([car.static_load(w)] * 5)
+        alpha = np.array([0.0, -D_ALPHA, D_ALPHA, 0.0, 0.0])
+        gamma = np.array([0.0, 0.0, 0.0, -D_ALPHA, D_ALPHA])
+        o = evaluate(P, Fz, 0.0, alpha, gamma, preset=preset)
         C[i] += float(o.Kya[0])
         N[i] += float(o.Mz[2] - o.Mz[1]) / (2.0 * D_ALPHA)
+        G[i] += float(o.Fy[4] - o.Fy[3]) / (2.0 * D_ALPHA)
+        Kt[i] = float(o.Cz[0])
     m, a, b, L = car.mass, car.a, car.b, car.wheelbase
-    # per m/s² of ay: [C_f, C_r; a C_f + N_f, -b C_r + N_r] [α_f, α_r] = [m, 0]
+    K_roll = 0.0
+    for i in (0, 1):
+        t2 = 0.5 * car.track[i] ** 2
+        K_roll += 1.0 / (1.0 / (car.spring[i] * t2 + car.anti_roll[i]) + 1.0 / (Kt[i] * t2))
+    phi = m * car.h / K_roll          # roll (= camber of every wheel) per m/s² of ay
+    # per m/s² of ay: [C_f, C_r; a C_f + N_f, -b C_r + N_r] [α_f, α_r] = [m - G φ, b G_r φ ...]
     A = np.array([[C[0], C[1]], [a * C[0] + N[0], -b * C[1] + N[1]]])
-    af, ar = np.linalg.solve(A, np.array([m, 0.0]))
+    rhs = np.array([m - (G[0] + G[1]) * phi, -(a * G[0] - b * G[1]) * phi])
+    af, ar = np.linalg.solve(A, rhs)
     K = -(af - ar)
     K0 = m / L * (b / -C[0] - a / -C[1])
-    return SingleTrack(C[0], C[1], N[0], N[1], float(K), float(K0))
+    return SingleTrack(C[0], C[1], N[0], N[1], G[0], G[1], float(phi), float(K), float(K0))
