@@ -69,9 +69,12 @@ setup(
             'ros-jazzy-rclpy[fastrtps]==7.1.6',
             'ros-jazzy-std-msgs==5.3.6',
             'ros-jazzy-geometry-msgs==5.3.6',
+            'ros-jazzy-rosgraph-msgs==2.0.3',
             'ros-jazzy-nav-msgs==5.3.6',
             'ros-jazzy-diagnostic-msgs==5.3.6',
         ],
+        # the closed-loop reference vehicle (vehicle_sim, test/vehicle)
+        'sim': ['mujoco>=3.2', 'pyyaml'],
         'test': TEST_REQUIRES,
         'dev': TEST_REQUIRES,
     },
@@ -82,6 +85,7 @@ setup(
             'pac2002 = pac2002_ros.cli:main',
             'tire_node = pac2002_ros.node:main',
             'tire_demo = pac2002_ros.demo:main',
+            'vehicle_sim = pac2002_ros.vehicle_sim:main',
         ],
     },
 )

@@ -67,7 +67,7 @@ def with_mu(P: Any, mu: float) -> Any:
 
 
 def static_loaded_radius(P: Any, Fz: float, preset: str = 'mfeval') -> float:
-    """Return the loaded radius Rl = R0 - rho [m] at which the tire's vertical model gives `Fz` [N]."""
+    """Return the loaded radius R0 - rho [m] at which the vertical model gives `Fz` [N]."""
     from pac2002_ros.model.vertical import VerticalModel
 
     vm = VerticalModel(P, preset)
