@@ -86,12 +86,15 @@ class DdsTires:
         Free running on wall time instead of lock-step sim time.
     timeout_s : float
         Bound of every wait of one step [s].
+    domain_id : int, optional
+        ROS domain (default: ROS_DOMAIN_ID).
     """
 
     label = 'dds'
 
     def __init__(self, car: Any, dt: float, model: str = 'contact_mass',
-                 realtime: bool = False, timeout_s: float = 10.0) -> None:
+                 realtime: bool = False, timeout_s: float = 10.0,
+                 domain_id: int | None = None) -> None:
         from nav_msgs.msg import Odometry
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
@@ -113,7 +116,10 @@ class DdsTires:
         self.realtime = realtime
         self.timeout_s = timeout_s
         self.context = ctx = rclpy.Context()
-        rclpy.init(context=ctx)
+        if domain_id is None:
+            rclpy.init(context=ctx)
+        else:
+            rclpy.init(context=ctx, domain_id=domain_id)
         self._nodes: list[Any] = []
         self._threads: list[threading.Thread] = []
         self._stop = threading.Event()
@@ -139,6 +145,7 @@ class DdsTires:
             self._clock_pub = sim.create_publisher(Clock, '/clock', 10)
             self._wrench: list[Any] = [None] * len(WHEELS)
             self._slip = [(0.0, 0.0)] * len(WHEELS)
+            self._slip_count = [0] * len(WHEELS)
             self._wrench_subs = []
             for i, w in enumerate(WHEELS):
                 self._wrench_subs.append(sim.create_subscription(
@@ -154,6 +161,7 @@ class DdsTires:
                 m.header.frame_id = ODOM_FRAME
                 m.child_frame_id = f'{w}_wheel'
             self._clock_msg = Clock()
+            self._steps = 0   # lock-step rounds completed (one W/slip per wheel each)
             for node in self._nodes:   # each node on its own executor thread
                 ex = SingleThreadedExecutor(context=ctx)
                 ex.add_node(node)
@@ -191,7 +199,10 @@ class DdsTires:
 
     def _on_slip(self, i: int) -> Any:
         def cb(m: Any) -> None:
-            self._slip[i] = (m.data[0], m.data[1])
+            with self._cv:
+                self._slip[i] = (m.data[0], m.data[1])
+                self._slip_count[i] += 1
+                self._cv.notify_all()
         return cb
 
     def _wait(self, pred: Any, what: str, resend: Any = None) -> None:
@@ -263,9 +274,11 @@ class DdsTires:
                    lambda: self._publish_missing(counts, target))
         self._clock_msg.clock.sec, self._clock_msg.clock.nanosec = sec, nsec
         self._clock_pub.publish(self._clock_msg)
-        self._wait(lambda: all(w is not None and w[0] == t for w in self._wrench),
-                   f'W/wrench stamped {t / _NS:.6f} s (step {k})',
+        self._wait(lambda: all(w is not None and w[0] == t for w in self._wrench)
+                   and min(self._slip_count) >= self._steps + 1,
+                   f'W/wrench and W/slip stamped {t / _NS:.6f} s (step {k})',
                    lambda: self._clock_pub.publish(self._clock_msg))
+        self._steps += 1
         return [w[1] for w in self._wrench]
 
     def _publish_missing(self, counts: list[int], target: list[int]) -> None:

@@ -109,7 +109,7 @@ def lane_change(log: Log, px: np.ndarray, py: np.ndarray,
 
 
 def braking(log: Log, t_brake: float, stop_speed: float) -> dict[str, float]:
-    """Return the stopping distance and time from brake onset, yaw angle and lateral drift at the stop.
+    """Return stopping distance and time from brake onset, yaw and lateral drift at the stop.
 
     Parameters
     ----------

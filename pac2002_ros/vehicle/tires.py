@@ -200,6 +200,7 @@ class InProcessTires:
         self.wheels = WHEELS
         self.dt = dt
         self.base = tire_params(car)
+        self.mu = [1.0] * len(WHEELS)
         self.hub = HubWheels(self.base, car.sides, model, preset=preset)
 
     def step(self, k: int, stamp_ns: int, odoms) -> list[tuple[float, ...]]:
@@ -226,9 +227,11 @@ class InProcessTires:
         return [(r[6], r[7]) for r in self.hub.last_rows]
 
     def set_mu(self, wheel: str, mu: float) -> None:
-        """Friction factor of one wheel (the node's ``W.mu``)."""
+        """Friction factor of one wheel (the node's ``W.mu``; no change, no swap, as there)."""
         i = self.wheels.index(wheel)
-        self.hub.set_params(i, with_mu(self.base[i], mu))
+        if mu != self.mu[i]:
+            self.mu[i] = mu
+            self.hub.set_params(i, self.base[i] if mu == 1.0 else with_mu(self.base[i], mu))
 
     def close(self) -> None:
         """Nothing to release."""

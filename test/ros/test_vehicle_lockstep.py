@@ -1,0 +1,48 @@
+"""Closed loop over DDS in lock-step equals the in-process run (issue 11 determinism)."""
+
+import numpy as np
+import pytest
+
+pytest.importorskip('mujoco')
+pytest.importorskip('yaml')
+
+from pac2002_ros.vehicle import loop  # noqa: E402
+from pac2002_ros.vehicle.config import load_vehicle  # noqa: E402
+from pac2002_ros.vehicle.maneuvers import make_maneuver  # noqa: E402
+from pac2002_ros.vehicle.tires import InProcessTires  # noqa: E402
+from pac2002_ros.vehicle_sim import DdsTires  # noqa: E402
+
+DT = 1e-3
+
+
+def _both(domain_id, name, **options):
+    car = load_vehicle('sedan')
+    ref = loop.run(make_maneuver(name, **options), car, InProcessTires(car, DT), DT)
+    tires = DdsTires(car, DT, timeout_s=20.0, domain_id=domain_id)
+    try:
+        dds = loop.run(make_maneuver(name, **options), car, tires, DT)
+    finally:
+        tires.close()
+    return ref, dds
+
+
+def _assert_equal_logs(ref, dds, tol=1e-9):
+    assert dds.steps == ref.steps
+    for c in loop.COLUMNS:
+        a, b = ref.log[c], dds.log[c]
+        err = np.max(np.abs(a - b) / np.maximum(1.0, np.abs(a)))
+        assert err <= tol, f'{c}: DDS and in-process differ by {err:.3g}'
+
+
+@pytest.mark.timeout(240)
+def test_step_steer_dds_lockstep_equals_inprocess(ros_context):
+    ref, dds = _both(ros_context.get_domain_id(), 'step_steer', duration=2.0, steer=0.02)
+    assert abs(ref.log['yaw_rate'][-1]) > 0.05          # it did turn
+    _assert_equal_logs(ref, dds)
+
+
+@pytest.mark.timeout(240)
+def test_mu_split_set_parameters_over_dds_equals_inprocess(ros_context):
+    ref, dds = _both(ros_context.get_domain_id(), 'mu_split', v0=6.0, decel=5.0, duration=1.2)
+    assert ref.log['yaw'][-1] > 0.0                      # toward the high-μ side
+    _assert_equal_logs(ref, dds)
