@@ -200,15 +200,17 @@ def plot(result: Result, path: str | Path, reference: Any = None) -> Path | None
     a.set_xlabel('x [m]')
     a.set_ylabel('y [m]')
     a.set_title('trajectory')
-    a.axis('equal')
+    if np.ptp(L['y']) > 0.2 * np.ptp(L['x']):   # a circle: true shape; a lane change: stretched
+        a.axis('equal')
     a.legend(loc='best')
     t = L['t']
     for a, key, lab in ((ax[0, 1], 'yaw_rate', 'yaw rate [rad/s]'),
                         (ax[1, 0], 'ay', 'ay [m/s²]'), (ax[1, 1], 'speed', 'speed [m/s]')):
         a.plot(t, L[key])
         a.set_ylabel(lab)
-    ax[1, 1].plot(t, np.degrees(L['steer']) / 10.0, label='steer/10 [deg]')
-    ax[1, 1].legend(loc='best')
+    tw = ax[1, 1].twinx()
+    tw.plot(t, np.degrees(L['steer']), color='tab:orange')
+    tw.set_ylabel('road-wheel steer [deg]', color='tab:orange')
     for a, comp in ((ax[2, 0], 'Fy'), (ax[2, 1], 'Fx')):
         for w in WHEELS:
             a.plot(t, L[f'{w}_{comp}'], label=w, lw=0.8)

@@ -6,11 +6,11 @@ import pytest
 pytest.importorskip('mujoco')
 pytest.importorskip('yaml')
 
-from pac2002_ros.vehicle import loop  # noqa: E402
-from pac2002_ros.vehicle.config import load_vehicle  # noqa: E402
-from pac2002_ros.vehicle.maneuvers import make_maneuver  # noqa: E402
-from pac2002_ros.vehicle.tires import InProcessTires  # noqa: E402
-from pac2002_ros.vehicle_sim import DdsTires  # noqa: E402
+from pac2002_ros.vehicle import loop
+from pac2002_ros.vehicle.config import load_vehicle
+from pac2002_ros.vehicle.maneuvers import make_maneuver
+from pac2002_ros.vehicle.tires import InProcessTires
+from pac2002_ros.vehicle_sim import DdsTires
 
 DT = 1e-3
 
