@@ -23,6 +23,7 @@ SCRIPTS = {
     'pac2002': 'pac2002_ros.cli:main',
     'tire_node': 'pac2002_ros.node:main',
     'tire_demo': 'pac2002_ros.demo:main',
+    'vehicle_sim': 'pac2002_ros.vehicle_sim:main',
 }
 DEFAULT_TIR = 'pac2002_235_60R16.tir'
 # Git blob id of the file at jcmadsen/PacTire_Matlab@a49161e9 (README provenance line).
@@ -104,6 +105,9 @@ def test_config_found_and_is_ros_params_file(config):
     doc = yaml.safe_load(path.read_text())
     assert isinstance(doc, dict)
     assert doc
+    if config.startswith('vehicle_'):   # a vehicle description of vehicle_sim, not ROS params
+        assert {'mass', 'wheelbase', 'tires'} <= doc.keys()
+        return
     for node, body in doc.items():
         assert isinstance(body, dict), f'{config}: {node} is not a mapping'
         assert isinstance(body.get('ros__parameters'), dict), f'{config}: {node}'
