@@ -90,20 +90,34 @@ class Maneuver:
 
 
 class Circle(Maneuver):
-    """ISO 4138 constant radius, slow speed ramp."""
+    """ISO 4138 constant radius: slow speed ramp, or ``levels`` discrete steady speeds.
+
+    With ``levels`` = n > 1 the lateral acceleration is held at n values from ay_min to
+    ay_max for ``hold_s`` each (1 s speed ramp at the start of each hold), the duration is
+    n·hold_s, and K is fitted to the mean of the last ``window_s`` of every hold (ISO 4138
+    "constant radius, discrete speeds").
+    """
 
     name = 'circle'
-    OPTIONS = ('duration', 'radius_m', 'ay_min', 'ay_max')
+    OPTIONS = ('duration', 'radius_m', 'ay_min', 'ay_max', 'levels', 'hold_s')
     radius_m = 50.0
     ay_min = 0.3
     ay_max = 2.2
     duration = 30.0
     settle_s = 4.0
+    levels = 0.0
+    hold_s = 5.0
+    window_s = 1.5
 
     def __init__(self, **options: float) -> None:
         super().__init__(**options)
         self.v0 = math.sqrt(self.ay_min * self.radius_m)
         self.v1 = math.sqrt(self.ay_max * self.radius_m)
+        n = int(self.levels)
+        if n > 1:
+            self.duration = n * self.hold_s
+            ay = np.linspace(self.ay_min, self.ay_max, n)
+            self.v_levels = np.sqrt(ay * self.radius_m)
 
     def start(self, car: Vehicle, dt: float, radius: float) -> None:
         """Path and speed ramp."""
@@ -115,6 +129,14 @@ class Circle(Maneuver):
 
     def v_ref(self, t: float) -> tuple[float, float]:
         """Target speed [m/s] and its rate [m/s²] at time t."""
+        if int(self.levels) > 1:
+            vl = self.v_levels
+            i = min(int(t / self.hold_s), len(vl) - 1)
+            if i == 0:
+                return float(vl[0]), 0.0
+            f = _ramp(t, i * self.hold_s, i * self.hold_s + 1.0)
+            rate = (vl[i] - vl[i - 1]) if 0.0 < f < 1.0 else 0.0
+            return float(vl[i - 1] + (vl[i] - vl[i - 1]) * f), float(rate)
         t0, t1 = self.settle_s, self.duration
         f = _ramp(t, t0, t1)
         rate = (self.v1 - self.v0) / (t1 - t0) if t0 < t < t1 else 0.0
@@ -128,8 +150,11 @@ class Circle(Maneuver):
 
     def metrics(self, log: dict[str, np.ndarray]) -> dict[str, float]:
         """Understeer gradient (regression of δ - L r/V over ay = V r)."""
-        m = log['t'] > self.settle_s + 1.0
-        return metrics.understeer(log, self.car.wheelbase, m)
+        t = log['t']
+        if int(self.levels) > 1:
+            ends = self.hold_s * np.arange(1, int(self.levels) + 1)
+            return metrics.understeer_levels(log, self.car.wheelbase, ends, self.window_s)
+        return metrics.understeer(log, self.car.wheelbase, t > self.settle_s + 1.0)
 
     def reference(self):
         """Return the circle."""

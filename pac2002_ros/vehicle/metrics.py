@@ -41,6 +41,38 @@ def understeer(log: Log, wheelbase: float, mask: np.ndarray) -> dict[str, float]
             'fit_offset_rad': float(c)}
 
 
+def understeer_levels(log: Log, wheelbase: float, ends: np.ndarray, window_s: float
+                      ) -> dict[str, float]:
+    """Understeer gradient from steady levels: means over the last `window_s` before `ends`.
+
+    Parameters
+    ----------
+    log : dict
+        Needs t, speed, yaw_rate, steer.
+    wheelbase : float
+        L [m].
+    ends : ndarray
+        End time of each steady level [s].
+    window_s : float
+        Averaging window [s].
+    """
+    t = log['t']
+    ay, y = [], []
+    for e in ends:
+        m = (t > e - window_s) & (t <= e)
+        V, r, d = log['speed'][m], log['yaw_rate'][m], log['steer'][m]
+        ay.append(float(np.mean(V * r)))
+        y.append(float(np.mean(d - wheelbase * r / V)))
+    K, c = np.polyfit(ay, y, 1)
+    out = {'understeer_gradient_rad_per_mps2': float(K),
+           'understeer_gradient_deg_per_g': math.degrees(float(K)) * 9.81,
+           'ay_max_mps2': max(ay), 'ay_min_mps2': min(ay), 'fit_offset_rad': float(c)}
+    for i, (a, v) in enumerate(zip(ay, y, strict=True)):
+        out[f'level{i}_ay_mps2'] = a
+        out[f'level{i}_understeer_angle_rad'] = v
+    return out
+
+
 def step_response(log: Log, t50: float, window_s: float = 1.0) -> dict[str, float]:
     """ISO 7401 step steer: steady yaw rate, gain, response times, overshoot, settling.
 

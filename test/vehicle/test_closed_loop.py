@@ -51,23 +51,14 @@ def test_yaw_rate_gain_matches_single_track(step20):
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(reason='measured understeer gradient is 25-30 % above the linear '
-                   'single-track reference (incl. aligning moments and roll camber); the '
-                   'missing linear effect is not identified yet (issue 11)', strict=False)
 def test_understeer_gradient_matches_single_track():
-    r, car, _m = drive('circle', duration=14.0, ay_max=2.0)
+    """ISO 4138 constant radius (50 m), discrete speeds at ay = 0.4 ... 1.6 m/s² (≤ 2)."""
+    r, car, _ = drive('circle', levels=4, ay_min=0.4, ay_max=1.6, hold_s=5.0)
     ref = single_track(car)
     K = r.metrics['understeer_gradient_rad_per_mps2']
-    assert r.metrics['ay_max_mps2'] <= 2.05
+    assert r.metrics['ay_max_mps2'] <= 2.0
+    assert K > 0.0
     assert K == pytest.approx(ref.K, rel=0.10)
-
-
-def test_understeer_gradient_sign_and_order():
-    """Short circle: understeering (K > 0) and of the reference's order of magnitude."""
-    r, car, _ = drive('circle', duration=9.0, ay_min=0.5, ay_max=2.0)
-    K = r.metrics['understeer_gradient_rad_per_mps2']
-    ref = single_track(car).K
-    assert 0.5 * ref < K < 2.0 * ref
 
 
 def test_grade_holds_without_creep():
