@@ -88,17 +88,20 @@ class DdsTires:
         Bound of every wait of one step [s].
     domain_id : int, optional
         ROS domain (default: ROS_DOMAIN_ID).
+    executor : str
+        Executor of the tire node's thread: 'single' or 'events' (node.make_executor).
     """
 
     label = 'dds'
 
     def __init__(self, car: Any, dt: float, model: str = 'contact_mass',
                  realtime: bool = False, timeout_s: float = 10.0,
-                 domain_id: int | None = None) -> None:
+                 domain_id: int | None = None, executor: str = 'events') -> None:
         from nav_msgs.msg import Odometry
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.parameter import Parameter
+        from pac2002_ros.node import make_executor
         from rosgraph_msgs.msg import Clock
 
         from pac2002_ros.ros_io import (
@@ -163,7 +166,8 @@ class DdsTires:
             self._clock_msg = Clock()
             self._steps = 0   # lock-step rounds completed (one W/slip per wheel each)
             for node in self._nodes:   # each node on its own executor thread
-                ex = SingleThreadedExecutor(context=ctx)
+                ex = (make_executor(executor, ctx) if node is self.node
+                      else SingleThreadedExecutor(context=ctx))
                 ex.add_node(node)
                 th = threading.Thread(target=self._spin, args=(ex,), daemon=True)
                 th.start()
