@@ -101,9 +101,9 @@ class DdsTires:
         import rclpy
         from rclpy.executors import SingleThreadedExecutor
         from rclpy.parameter import Parameter
-        from pac2002_ros.node import make_executor
         from rosgraph_msgs.msg import Clock
 
+        from pac2002_ros.node import make_executor
         from pac2002_ros.ros_io import (
             INPUT_QOS,
             OUTPUT_QOS,
