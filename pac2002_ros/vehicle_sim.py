@@ -223,7 +223,7 @@ class DdsTires:
         """Until the tire node and the simulator see each other (discovery), bounded."""
         def ok() -> bool:
             return (all(p.get_subscription_count() > 0 for p in self._odom_pub)
-                    and self._clock_pub.get_subscription_count() > 0
+                    and (self.realtime or self._clock_pub.get_subscription_count() > 0)
                     and all(s.get_publisher_count() > 0 for s in self._wrench_subs)
                     and self._param_client.service_is_ready())
         end = time.monotonic() + self.timeout_s
@@ -267,7 +267,9 @@ class DdsTires:
         target = [c + 1 for c in counts[:len(WHEELS)]]
         self._publish_missing(counts, target)
         if self.realtime:   # pace to the wall clock, apply the latest wrenches
-            if k == 0:
+            if k == 0:   # start on the node's first answer to the initial pose
+                self._wait(lambda: all(w is not None for w in self._wrench),
+                           'first W/wrench', lambda: self._publish_missing([0] * 4, [1] * 4))
                 self._wall0 = time.monotonic()
             delay = self._wall0 + (k + 1) * self.dt - time.monotonic()
             if delay > 0.0:

@@ -46,3 +46,18 @@ def test_mu_split_set_parameters_over_dds_equals_inprocess(ros_context):
     ref, dds = _both(ros_context.get_domain_id(), 'mu_split', v0=6.0, decel=5.0, duration=1.2)
     assert ref.log['yaw'][-1] > 0.0                      # toward the high-μ side
     _assert_equal_logs(ref, dds)
+
+
+@pytest.mark.timeout(120)
+def test_realtime_mode_runs_and_stays_finite(ros_context):
+    """Free running on wall time: no lock-step, latest wrenches; a smoke test."""
+    car = load_vehicle('sedan')
+    tires = DdsTires(car, DT, realtime=True, timeout_s=20.0,
+                     domain_id=ros_context.get_domain_id())
+    try:
+        r = loop.run(make_maneuver('coast', duration=1.3), car, tires, DT)
+    finally:
+        tires.close()
+    assert r.steps == 1300
+    assert all(np.all(np.isfinite(r.log[c])) for c in loop.COLUMNS)
+    assert r.log['fl_Fz'][-1] > 1000.0                  # the node's loads hold the car
