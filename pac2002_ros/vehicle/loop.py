@@ -63,12 +63,21 @@ def wheel_frame_forces(odom: Any, wrench: tuple[float, ...]) -> tuple[float, flo
 
 
 def build_plant(car: Vehicle, maneuver: Maneuver, dt: float) -> tuple[Plant, float]:
-    """Plant at static ride height for `maneuver` (grade, initial speed); rolling radius."""
+    """Plant at static ride height for `maneuver` (grade, initial speed); rolling radius.
+
+    The wheels start spinning at the free-rolling speed V/Re of their tire at the static load
+    (``evaluate``'s Re, E19-E21), so that a run at speed starts without a slip transient.
+    """
+    from pac2002_ros.model import evaluate
+
     params = tire_params(car)
     rl = {w: static_loaded_radius(P, car.static_load(w)) for w, P in zip(WHEELS, params,
                                                                        strict=True)}
     plant = Plant(car, rl, dt, grade=maneuver.grade)
-    radius = sum(rl.values()) / len(rl)   # rolling radius ~ loaded radius (start spin)
+    v = max(maneuver.v0, 0.1)
+    re = [float(evaluate(P, np.array([car.static_load(w)]), 0.0, 0.0, Vx=np.array([v])).Re[0])
+          for w, P in zip(WHEELS, params, strict=True)]
+    radius = sum(re) / len(re)
     plant.reset(maneuver.v0, radius)
     return plant, radius
 
