@@ -69,6 +69,7 @@ setup(
             'ros-jazzy-rclpy[fastrtps]==7.1.6',
             'ros-jazzy-std-msgs==5.3.6',
             'ros-jazzy-geometry-msgs==5.3.6',
+            'ros-jazzy-nav-msgs==5.3.6',
         ],
         'test': TEST_REQUIRES,
         'dev': TEST_REQUIRES,

@@ -37,6 +37,7 @@ from pac2002_ros.ros_io import (
     TOPIC_SLIP,
     TOPIC_TWIST,
     TOPIC_WRENCH,
+    UNREADABLE,
     WheelInputs,
     WheelOutputs,
     wheel_topic,
@@ -280,6 +281,9 @@ class TireNode(Node):
 
         def cb(data: bytes) -> None:
             v = parse(data)
+            if v is None:
+                self._rejected(i, TOPIC_TWIST, UNREADABLE, f'{len(data)} bytes')
+                return
             reason = set_twist(i, *v, self._rx_ns)
             if reason is not None:
                 self._rejected(i, TOPIC_TWIST, reason, 'Vx={} Vy={} Ω={} ψ̇={}'.format(*v))
@@ -290,6 +294,9 @@ class TireNode(Node):
 
         def cb(data: bytes) -> None:
             value = parse(data)
+            if value is None:
+                self._rejected(i, TOPIC_LOAD, UNREADABLE, f'{len(data)} bytes')
+                return
             reason = set_load(i, value, self._rx_ns)
             if reason is not None:
                 self._rejected(i, TOPIC_LOAD, reason, f'Fz={value} N')
@@ -298,6 +305,9 @@ class TireNode(Node):
     def _camber_cb(self, i: int) -> Callable[[bytes], None]:
         def cb(data: bytes) -> None:
             value = ros_io.parse_float64(data)
+            if value is None:
+                self._rejected(i, TOPIC_CAMBER, UNREADABLE, f'{len(data)} bytes')
+                return
             reason = self._inputs.set_camber(i, value)
             if reason is not None:
                 self._rejected(i, TOPIC_CAMBER, reason, f'γ={value} rad')
@@ -306,6 +316,9 @@ class TireNode(Node):
     def _deflection_cb(self, i: int) -> Callable[[bytes], None]:
         def cb(data: bytes) -> None:   # the true clock: the deflection rate needs it
             value = ros_io.parse_float64(data)
+            if value is None:
+                self._rejected(i, TOPIC_DEFLECTION, UNREADABLE, f'{len(data)} bytes')
+                return
             reason = self._inputs.set_deflection(i, value, max(self._now_ns(), 1))
             if reason is not None:
                 self._rejected(i, TOPIC_DEFLECTION, reason, f'ρ={value} m')

@@ -18,7 +18,6 @@ here, once (STYLE §4 "conventions fixed at call sites"):
 from array import array
 from collections.abc import Sequence
 import math
-import struct
 
 from geometry_msgs.msg import TwistStamped, WrenchStamped
 import numpy as np
@@ -27,7 +26,10 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from rclpy.serialization import deserialize_message
 from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension
 
+from pac2002_ros import ros_wire
+
 Array = npt.NDArray[np.float64]
+_CDR_LE = ros_wire.CDR_LE_HEADER
 
 # Relative topic names under each wheel name W (public contract: README "ROS 2 node").
 TOPIC_TWIST = 'twist'
@@ -63,60 +65,39 @@ RATE_WINDOW_NS = 100_000_000  # longest message gap used for the deflection rate
 # Rejection reasons returned by the WheelInputs setters (None = accepted).
 NOT_FINITE = 'not finite'
 OUT_OF_RANGE = 'out of range'
+UNREADABLE = 'unreadable (malformed serialized message)'
 
 __all__ = [
     'INPUT_QOS', 'INPUT_TOPICS', 'OUTPUT_POINTS', 'OUTPUT_QOS', 'OUTPUT_TOPICS', 'SLIP_LABELS',
     'TOPIC_CAMBER', 'TOPIC_DEFLECTION', 'TOPIC_LOAD', 'TOPIC_SLIP', 'TOPIC_TWIST',
-    'TOPIC_WRENCH', 'Float64', 'Float64MultiArray', 'TwistStamped', 'WheelInputs',
+    'TOPIC_WRENCH', 'UNREADABLE', 'Float64', 'Float64MultiArray', 'TwistStamped', 'WheelInputs',
     'WheelOutputs', 'WrenchStamped', 'parse_float64', 'parse_twist', 'slip_layout',
     'wheel_topic',
 ]
 
 
-# Serialized (CDR) inputs: the node subscribes raw and reads the few doubles it needs, which
-# costs ~1 µs instead of ~15 µs for building a TwistStamped. Encapsulation kinds (OMG XTypes
-# 7.6.3.1.2): CDR_BE, CDR_LE (XCDR1: 8-byte values aligned to 8), PLAIN_CDR2_BE/_LE (XCDR2:
-# aligned to 4); alignment counts from the end of the 4-byte encapsulation header. Anything
-# else falls back to rclpy's deserializer.
-_ENCAPSULATION = {b'\x00\x00': ('>', 8), b'\x00\x01': ('<', 8),
-                  b'\x00\x06': ('>', 4), b'\x00\x07': ('<', 4)}
-_TWIST_FMT = {k: struct.Struct(e + 'dd16xdd') for k, (e, _) in _ENCAPSULATION.items()}
-_UINT32 = {'<': struct.Struct('<I'), '>': struct.Struct('>I')}
-_DOUBLE = {k: struct.Struct(e + 'd') for k, (e, _) in _ENCAPSULATION.items()}
+# Serialized (CDR) inputs: ros_wire reads the few fields the node needs; the encapsulation
+# kinds it does not read itself go to rclpy's deserializer (errors there: rejected too).
+def _rclpy_twist(data: bytes) -> tuple[float, float, float, float]:
+    t = deserialize_message(data, TwistStamped).twist
+    return t.linear.x, t.linear.y, t.angular.y, t.angular.z
 
 
-def parse_twist(data: bytes) -> tuple[float, float, float, float]:
-    """Return (linear.x, linear.y, angular.y, angular.z) of a serialized TwistStamped.
+def _rclpy_float64(data: bytes) -> float:
+    return float(deserialize_message(data, Float64).data)
 
-    Parameters
-    ----------
-    data : bytes
-        The CDR message as received by a raw subscription.
 
-    Returns
-    -------
-    tuple of float
-        The four velocities [m/s, m/s, rad/s, rad/s].
+def parse_twist(data: bytes) -> tuple[float, float, float, float] | None:
+    """Return (linear.x, linear.y, angular.y, angular.z) of a serialized TwistStamped or None.
+
+    :func:`pac2002_ros.ros_wire.parse_twist` with rclpy's deserializer as the fallback.
     """
-    kind = data[:2]
-    enc = _ENCAPSULATION.get(kind)
-    if enc is None or len(data) < 16:
-        t = deserialize_message(data, TwistStamped).twist
-        return t.linear.x, t.linear.y, t.angular.y, t.angular.z
-    endian, align = enc
-    n = _UINT32[endian].unpack_from(data, 12)[0]       # frame_id length incl. NUL
-    p = 12 + n                                         # relative to the encapsulation end
-    p = (p + align - 1) // align * align
-    vx, vy, wy, wz = _TWIST_FMT[kind].unpack_from(data, 4 + p)
-    return vx, vy, wy, wz
+    return ros_wire.parse_twist(data, _rclpy_twist)
 
 
-def parse_float64(data: bytes) -> float:
-    """Return the value of a serialized std_msgs/Float64."""
-    kind = data[:2]
-    if kind in _DOUBLE and len(data) >= 12:
-        return _DOUBLE[kind].unpack_from(data, 4)[0]
-    return deserialize_message(data, Float64).data
+def parse_float64(data: bytes) -> float | None:
+    """Return the value of a serialized std_msgs/Float64, or None (ros_wire.parse_float64)."""
+    return ros_wire.parse_float64(data, _rclpy_float64)
 
 
 def wheel_topic(wheel: str, topic: str) -> str:
@@ -219,12 +200,6 @@ def slip_layout(msg: Float64MultiArray) -> None:
     msg.layout.data_offset = 0
 
 
-def _wrench_struct(frame_id: str) -> struct.Struct:
-    """XCDR1 little-endian layout of a WrenchStamped with this frame_id (zero padding)."""
-    n = len(frame_id.encode('utf-8')) + 1                          # with the NUL
-    return struct.Struct(f'<4siII{n}s{-(12 + n) % 8}x6d')
-
-
 class WheelOutputs:
     """Preallocated W/wrench and W/slip messages of N wheels, filled every step.
 
@@ -238,8 +213,6 @@ class WheelOutputs:
     frame_ids : Sequence[str]
         header.frame_id of each wheel's messages.
     """
-
-    _CDR_LE = b'\x00\x01\x00\x00'
 
     def __init__(self, frame_ids: Sequence[str]) -> None:
         self.wrench = [WrenchStamped() for _ in frame_ids]
@@ -255,7 +228,7 @@ class WheelOutputs:
         """Set header.frame_id of every wheel's messages (and re-check the raw layout)."""
         for w, f in zip(self.wrench, frame_ids, strict=True):
             w.header.frame_id = f
-        self._packers = [(_wrench_struct(f).pack, f.encode('utf-8') + b'\x00')
+        self._packers = [(ros_wire.wrench_struct(f).pack, f.encode('utf-8') + b'\x00')
                          for f in frame_ids]
         self.raw = all(self._raw_ok(i, f) for i, f in enumerate(frame_ids))
 
@@ -273,14 +246,14 @@ class WheelOutputs:
 
     def _pack(self, i: int, sec: int, nanosec: int, *values: float) -> bytes:
         pack, fid = self._packers[i]
-        return pack(self._CDR_LE, sec, nanosec, len(fid), fid, *values)
+        return pack(_CDR_LE, sec, nanosec, len(fid), fid, *values)
 
     def fill_wrench(self, i: int, sec: int, nanosec: int, Fx: float, Fy: float, Fz: float,
                     Mx: float, My: float, Mz: float) -> WrenchStamped | bytes:
         """Wheel `i`'s wrench (stamp, forces [N], moments [N m]) ready to publish."""
         if self.raw:
             pack, fid = self._packers[i]
-            return pack(self._CDR_LE, sec, nanosec, len(fid), fid, Fx, Fy, Fz, Mx, My, Mz)
+            return pack(_CDR_LE, sec, nanosec, len(fid), fid, Fx, Fy, Fz, Mx, My, Mz)
         w = self.wrench[i]
         st = w.header.stamp
         st.sec = sec
