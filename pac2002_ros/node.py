@@ -30,7 +30,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.serialization import deserialize_message
 
-from pac2002_ros import diagnostics, ros_io, ros_params
+from pac2002_ros import diagnostics, ros_io, ros_params, ros_wire
 from pac2002_ros.errors import Pac2002Error
 from pac2002_ros.model.hub import hub_kinematics_one, road_wrench_one
 from pac2002_ros.ros_io import (
@@ -69,13 +69,14 @@ def _default_factory(name: str, params: Sequence[Any], **kwargs: Any) -> Any:
     return make_model(name, params, **kwargs)
 
 
-def parse_odometry(data: bytes) -> tuple[str, tuple, tuple, tuple, tuple]:
-    """``(frame_id, position, orientation xyzw, linear, angular)`` of a serialized Odometry."""
+def _rclpy_odometry(data: bytes) -> ros_wire.Odometry:
+    """Read an Odometry with rclpy (the kinds ros_wire leaves to it, ros_wire.OTHER_KINDS)."""
     m = deserialize_message(data, Odometry)
     p, q = m.pose.pose.position, m.pose.pose.orientation
     v, w = m.twist.twist.linear, m.twist.twist.angular
-    return (m.header.frame_id, (p.x, p.y, p.z), (q.x, q.y, q.z, q.w), (v.x, v.y, v.z),
-            (w.x, w.y, w.z))
+    return ros_wire.Odometry(m.header.stamp.sec, m.header.stamp.nanosec, m.header.frame_id,
+                             m.child_frame_id, p.x, p.y, p.z, q.x, q.y, q.z, q.w,
+                             v.x, v.y, v.z, w.x, w.y, w.z)
 
 
 def _model_types() -> tuple[Any, Any]:
@@ -543,11 +544,13 @@ class TireNode(Node):
         inp = self._inputs
 
         def cb(data: bytes) -> None:
-            try:
-                frame, pos, quat, lin, ang = parse_odometry(data)
-            except Exception as err:   # unreadable bytes: a rejected message, never a crash
-                self._rejected(i, TOPIC_ODOM, 'unreadable message', type(err).__name__)
+            o = ros_wire.parse_odometry(data, _rclpy_odometry)
+            if o is None:   # unreadable bytes: a rejected message, never a crash
+                self._rejected(i, TOPIC_ODOM, UNREADABLE, f'{len(data)} bytes')
                 return
+            frame = o.frame_id
+            pos, quat = (o.px, o.py, o.pz), (o.qx, o.qy, o.qz, o.qw)
+            lin, ang = (o.vx, o.vy, o.vz), (o.wx, o.wy, o.wz)
             cfg = self._cfg
             k = hub_kinematics_one(pos, quat, lin, ang, cfg.road_height,
                                    cfg.wheel_params[i].UNLOADED_RADIUS)

@@ -33,6 +33,16 @@ wheel, in F, (N, 3) each.
 
 The ``*_one`` variants take sequences of 3 / 4 floats and return floats and tuples
 (``contact`` a 3-tuple, ``axes`` a row-major 3x3 tuple of tuples, ``axes[i][j]`` as above).
+For a few wheels call them per wheel: about 5 µs (kinematics) + 1 µs (wrench) per wheel,
+against about 170 µs + 20 µs for a numpy call on 4 wheels (numpy's per-call overhead).
+
+Typical use, per wheel and physics step::
+
+    k = hub_kinematics_one(p, q, v_body, w_body, road_height, P.UNLOADED_RADIUS)
+    Fz = 0.0 if k.lifted else VerticalModel(P).force(k.rho, k.rho_dot, k.gamma, k.omega)
+    out = model.step_rows(dt, WheelState([k.Vx], [k.Vy], [k.omega], [k.yaw_rate],
+                                         [k.gamma], [Fz]))[0]
+    F, M = road_wrench_one(k.axes, k.contact, p, out[0:3], out[3:6])   # apply to the body
 
 Geometry [B §4.3.1, Fig. 4.1; spec §1.1]
 ----------------------------------------
