@@ -51,6 +51,10 @@ def main(args: argparse.Namespace) -> int:
     print(f'file:      {Path(args.tir).resolve()}')
     print(f'format:    {p.PROPERTY_FILE_FORMAT or "?"}  FITTYP {p.FITTYP}  USE_MODE {p.USE_MODE}'
           f'  TYRESIDE {p.TYRESIDE}')
+    side = 'RIGHT' if str(p.TYRESIDE).upper() == 'RIGHT' else 'LEFT'   # spec §1.5
+    other = 'left' if side == 'RIGHT' else 'right'
+    note = ' (UNKNOWN counts as LEFT)' if p.TYRESIDE == 'UNKNOWN' else ''
+    print(f'side:      measured {side}{note}; mounted {other} (W.side) it is mirrored, spec §1.5')
     print('units:     ' + (', '.join(f'{k}={v}' for k, v in units.items()) or 'none (SI)')
           + '  -> stored in SI')
     print(f'size:      R0 {p.UNLOADED_RADIUS:.4f} m  width {p.WIDTH:.4f} m  '

@@ -84,3 +84,11 @@ def test_only_flagged_wheels_mirror_and_step_matches_step_rows():
     out = m.step(1e-3, u)
     assert out.Fy[1] == pytest.approx(rows[1][1])
     assert u.Vy == [0.6, 0.6]                     # the caller's inputs are not modified
+
+
+def test_info_shows_the_side(capsys):
+    from pac2002_ros.cli import main
+
+    assert main(['info', '--tir', str(TIR / 'HMMWV_Pac02Tire.tir'), '--no-table']) == 0
+    assert 'side:      measured LEFT; mounted right (W.side) it is mirrored' in \
+        capsys.readouterr().out
