@@ -6,6 +6,7 @@ forces.  Launch-free, as every test under test/ros.
 """
 
 import math
+from pathlib import Path
 import threading
 import time
 
@@ -16,6 +17,7 @@ import pytest
 
 from pac2002_ros.model.vertical import VerticalModel
 
+TIR_DIR = Path(__file__).resolve().parents[1] / 'data' / 'tir'
 R0 = 0.344    # UNLOADED_RADIUS of the packaged tire (asserted below)
 
 
@@ -299,3 +301,42 @@ def test_diagnostics_follow_the_wheels(hub_tire, wait_until):
         feeder.diag.clear()
     time.sleep(0.5)   # inputs stop: stale
     assert wait_until(lambda: level('h', 'stale') and level('r', 'stale'), 5.0)
+
+
+def test_per_wheel_tire_side_and_input_parameters(hub_tire, tire_params):
+    from rclpy.parameter import Parameter
+
+    hmmwv = str(TIR_DIR / 'HMMWV_Pac02Tire.tir')
+    node, probe, _ = hub_tire(('fl', 'fr'), fl__input='hub', fr__side='right',
+                              fr__tir_file=hmmwv)
+    cfg = node.config
+    assert cfg.input == ('hub', 'road')
+    assert cfg.mirror == (False, True)
+    assert cfg.wheel_tires[0] is cfg.tire
+    assert cfg.wheel_tires[1].UNLOADED_RADIUS != tire_params.UNLOADED_RADIUS
+    assert cfg.wheel_params[1].FNOMIN == cfg.wheel_tires[1].FNOMIN
+    model = node.model
+    # a bad value anywhere rejects the whole batch, naming the parameter
+    for bad, culprit in ((dict(fl__side='middle'), 'fl.side'),
+                         (dict(fl__tir_file='/no/such.tir', fr__side='left'), 'fl.tir_file'),
+                         (dict(fl__input='road'), 'fl.input'),
+                         (dict(road_height=math.nan), 'road_height'),
+                         (dict(road_height=1e7), 'road_height')):
+        res = node.set_parameters_atomically(
+            [Parameter(k.replace('__', '.'), value=v) for k, v in bad.items()])
+        assert not res.successful, bad
+        assert culprit in res.reason, res.reason
+        assert node.config is cfg
+    # accepted: the side flips, the right wheel goes back to the node's tire; new model
+    res = probe.set_params(fl__side='right', fr__tir_file='', road_height=0.5)
+    assert all(r.successful for r in res), [r.reason for r in res]
+    new = node.config
+    assert new.mirror == (True, True)          # both right, both tires LEFT
+    assert new.wheel_tires[1] is new.tire
+    assert new.road_height == 0.5
+    assert node.model is not model
+    # mu alone keeps the model (states kept)
+    model = node.model
+    assert all(r.successful for r in probe.set_params(fr__mu=0.7))
+    assert node.model is model
+    assert node.config.wheel_params[1].LMUY == pytest.approx(0.7 * tire_params.LMUY)
