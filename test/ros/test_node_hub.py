@@ -340,3 +340,14 @@ def test_per_wheel_tire_side_and_input_parameters(hub_tire, tire_params):
     assert all(r.successful for r in probe.set_params(fr__mu=0.7))
     assert node.model is model
     assert node.config.wheel_params[1].LMUY == pytest.approx(0.7 * tire_params.LMUY)
+
+
+def test_public_names():
+    from pac2002_ros import node, ros_params
+
+    assert node.TOPIC_ODOM == 'odom'
+    assert node.TOPIC_DIAGNOSTICS == '/diagnostics'
+    assert ros_params.INPUT_MODES == ('road', 'hub')
+    assert ros_params.SIDES == ('', 'left', 'right')
+    assert {'input', 'tir_file', 'side'} <= {s.name for s in ros_params.WHEEL_SPECS}
+    assert 'road_height' in {s.name for s in ros_params.GLOBAL_SPECS}
