@@ -581,6 +581,14 @@ class TireNode(Node):
 
     def _on_diagnostics(self) -> None:
         """Publish /diagnostics: one status per wheel and one for the node (steady 1 Hz)."""
+        try:
+            self._publish_diagnostics()
+        except Exception as err:   # diagnostics must never stop the node
+            if self.context.ok():
+                self.get_logger().error(f'/diagnostics: {type(err).__name__}: {err}',
+                                        throttle_duration_sec=WARN_PERIOD_S)
+
+    def _publish_diagnostics(self) -> None:
         cfg, book = self._cfg, self._status_book
         statuses = []
         fz, inp = self._fz, self._inputs
