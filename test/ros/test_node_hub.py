@@ -351,3 +351,17 @@ def test_public_names():
     assert ros_params.SIDES == ('', 'left', 'right')
     assert {'input', 'tir_file', 'side'} <= {s.name for s in ros_params.WHEEL_SPECS}
     assert 'road_height' in {s.name for s in ros_params.GLOBAL_SPECS}
+
+
+def test_unreadable_odom_is_rejected_not_fatal(hub_tire, wait_until):
+    node, probe, feeder = hub_tire(('w',), transient_model='steady_state', rate_hz=100.0,
+                                   w__input='hub')
+    pub = feeder.pubs['w']
+    for junk in (b'\x00\x01\x00\x00' + b'\x07' * 9, b'\x00\x01\x00\x00', b'\x00\x01'):
+        n0 = node.stats['rejected']
+        assert wait_until(lambda j=junk, n0=n0: (pub.publish(j),
+                                                 node.stats['rejected'] > n0)[1], 5.0)
+    assert node._wheel_rejected[0] >= 3
+    pose = Pose(z=0.332, V=8.0, Omega=8.0 / 0.335)
+    got = settled(node, probe, wait_until, {'w': lambda: feeder.send('w', pose)})['w']
+    assert got[2] > 500.0
