@@ -63,8 +63,9 @@ With a = body y axis in F, n = (0, 0, 1) the road normal, c = |a × n|:
   Ω = 100 rad/s that is 8.7 rad/s of false yaw rate.)  The spin φ of E8 then sees the
   contact patch's rotation ψ̇ + (1 - εγ)·Ω·sin γ (kinematics.py);
 * ``Vx = v·x_W``, ``Vy = v·y_W``: the wheel-centre velocity in the contact frame (the
-  WheelState convention; MFeval assumes V_x = V_cx [B 7.4]; the contact-centre velocity
-  differs by γ̇·Rl·cos γ in Vy);
+  WheelState convention; MFeval assumes V_x = V_cx [B 7.4]).  The point C itself moves at
+  v + Ṙl·u + Rl·(ψ̇·n + γ̇·x_W) × u, i.e. it differs by -Rl·ψ̇·sin γ in Vx and by
+  Rl·γ̇·cos γ + Ṙl·sin γ in Vy: small for a wheel that rolls without rolling over;
 * ``ρ̇ = -dRl/dt = -(v·n + Rl·sin γ·γ̇)/cos γ`` (differentiating Rl·cos γ = P_z - h);
   > 0 compressing (vertical.py).
 
