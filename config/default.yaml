@@ -13,10 +13,11 @@
     input_timeout: 0.5              # [s]; 0 = inputs never go stale
     max_catchup: 0.1                # [s] longest clock gap integrated in one callback
     output_point: contact           # contact | wheel_center
+    wrench_decimation: 1            # publish every N-th step's wrench; the model steps all
     slip_decimation: 10             # W/slip with every 10th wrench; 1 = all, 0 = none
     wheel:
       mu: 1.0                       # multiplies LMUX and LMUY of this wheel
-      frame_id: wheel_contact
+      frame_id: ''                  # '' = wheel_contact (wheel_wheel at the wheel centre)
       vertical: load                # load (W/load) | deflection (W/deflection)
     # scaling:                      # scale factors over the .tir's values (default: the file's)
     #   LMUX: 1.0

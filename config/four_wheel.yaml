@@ -13,20 +13,21 @@
     input_timeout: 0.5
     max_catchup: 0.1
     output_point: contact
+    wrench_decimation: 1
     slip_decimation: 10
     fl:
       mu: 1.0                       # e.g. 0.5 for a wheel on a wet patch (mu-split)
-      frame_id: fl_contact
+      frame_id: ''                  # '' = fl_contact, or fl_wheel with wheel_center
       vertical: load
     fr:
       mu: 1.0
-      frame_id: fr_contact
+      frame_id: ''
       vertical: load
     rl:
       mu: 1.0
-      frame_id: rl_contact
+      frame_id: ''
       vertical: load
     rr:
       mu: 1.0
-      frame_id: rr_contact
+      frame_id: ''
       vertical: load

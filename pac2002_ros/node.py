@@ -4,20 +4,26 @@
 the handling of missing, stale, NaN and out-of-range inputs are documented in README
 "ROS 2 node"; the conventions live in ros_io.py, the parameters in ros_params.py.
 
-Glue only (STYLE §3.8): subscription callbacks copy message fields into preallocated per-wheel
-arrays (zero-order hold); a timer at ``rate_hz`` takes dt from the node clock (wall or
-``use_sim_time``), sub-steps the model with steps of exactly 1/rate_hz, and publishes one
-wrench (and every ``slip_decimation``-th step a slip vector) per wheel; parameter changes are
-validated as a whole batch and committed in one place. Everything runs on the executor thread.
+Glue only (STYLE §3.8): subscription callbacks read the serialized messages (ros_wire.py) into
+preallocated per-wheel arrays (zero-order hold, ros_io.WheelInputs); a timer at ``rate_hz``
+takes the node clock (wall or ``use_sim_time``), lets stepping.StepClock decide the steps of
+exactly 1/rate_hz and liveness.Liveness the state of each wheel, steps the model and
+publishes one wrench per wheel per step (every ``wrench_decimation``-th; a slip vector every
+``slip_decimation``-th wrench). Parameter changes are validated as a whole batch and
+committed in one place. All of that runs on the executor thread; a change that needs a new
+model (tire file, model, turn slip, preset) is built on a background thread
+(rebuild.Builder) while the old model steps, and swapped in whole by the timer. The outermost
+layer of every callback logs and continues on any exception (except during shutdown).
 """
 
 import argparse
 from collections.abc import Callable, Sequence
 import logging
-import math
+import signal
 import sys
-import time
-from typing import Any
+import threading
+import traceback
+from typing import Any, NamedTuple
 
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
@@ -25,9 +31,13 @@ import rclpy
 from rclpy.exceptions import ParameterException, ParameterNotDeclaredException
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.signals import SignalHandlerOptions
 
 from pac2002_ros import ros_io, ros_params
 from pac2002_ros.errors import Pac2002Error
+from pac2002_ros.liveness import MISSING, STALE, Change, Liveness, Throttle
+from pac2002_ros.rebuild import Builder
 from pac2002_ros.ros_io import (
     INPUT_QOS,
     OUTPUT_QOS,
@@ -43,12 +53,17 @@ from pac2002_ros.ros_io import (
     wheel_topic,
 )
 from pac2002_ros.ros_params import NodeConfig
+from pac2002_ros.stepping import STEP_COUNTERS, StepClock
 
 NODE_NAME = 'tire_node'
 EXECUTORS = ('events', 'single')
 WARN_PERIOD_S = 5.0          # throttle of the per-wheel input warnings [s] (steady time)
 SPIN_BATCH = 1000            # spin_once calls between two Context.ok() checks (node.spin)
 _NS = 1_000_000_000
+# parameters whose change needs a new model: built off the executor thread
+MODEL_PARAMS = frozenset({ros_params.TIR_FILE, ros_params.TRANSIENT_MODEL,
+                          ros_params.TURN_SLIP, ros_params.PRESET})
+MODEL_WHEEL_PARAMS = frozenset({'tir_file', 'side'})   # per wheel, W.<name> (issue 10)
 
 ModelFactory = Callable[..., Any]
 
@@ -87,6 +102,14 @@ class _RosLogHandler(logging.Handler):
             self._logger.info(msg)
 
 
+class _Batch(NamedTuple):
+    """An accepted parameter batch not yet in a built model (replayed by the build)."""
+
+    parameters: list[Any]
+    heavy: bool                 # needs a new model: applied off the executor thread
+    old: dict[str, Any]         # the values before, to revert to if the build fails
+
+
 class TireNode(Node):
     """Tire forces of N wheels from their wheel states (README "ROS 2 node").
 
@@ -97,7 +120,8 @@ class TireNode(Node):
     model_factory : callable, optional
         ``factory(name, params_list, n_wheels=, turn_slip=, preset=) -> model`` with the
         ``TransientModel`` interface (``step``, ``set_params``, ``reset``); default
-        ``pac2002_ros.model.transient.make_model``.
+        ``pac2002_ros.model.transient.make_model``. Called on a background thread for a
+        model change at run time.
     **kwargs
         Passed to ``rclpy.node.Node`` (``context``, ``namespace``, ``parameter_overrides``,
         ...).
@@ -117,6 +141,7 @@ class TireNode(Node):
         if pkg_logger.level == logging.NOTSET:
             pkg_logger.setLevel(logging.INFO)
         self._factory = model_factory or _default_factory
+        self._builder = Builder(name=f'{node_name}-model-builder')
         try:
             cfg = ros_params.declare(self)
             self._model = self._build_model(cfg)
@@ -128,30 +153,34 @@ class TireNode(Node):
         n = len(cfg.wheels)
         self._n = n
         self._inputs = inp = WheelInputs(n)
-        self._out = WheelOutputs(cfg.frame_id)
+        self._out = WheelOutputs(ros_params.frame_ids(cfg))
         self._fz = [0.0] * n                # load given to the model this step [N]
         self._last_fxy = ([0.0] * n, [0.0] * n)  # Fx, Fy of the last step (E116 terms) [N]
         # One WheelState for the node's life: its lists are updated in place (zero-order hold).
         wheel_state, tire_forces = _model_types()
         self._wheel = wheel_state(inp.Vx, inp.Vy, inp.omega, inp.yaw_rate, inp.gamma, self._fz)
         self._zero_rows = [(0.0,) * len(tire_forces._fields)] * n
-        self._live = [False] * n            # wheel had fresh, valid inputs at the last step
+        self._liveness = Liveness(n)
+        self._live = self._liveness.stepping   # per wheel: stepped (live or lifted); in place
         self._mask = [np.arange(n) == i for i in range(n)]
         self._period_ns = max(1, round(_NS / cfg.rate_hz))
-        self._t_model_ns: int | None = None  # clock time the model has been advanced to
+        # counters: STEP_COUNTERS of stepping.py (ticks, steps, published wrench rounds,
+        # unpublished steps, clamped gaps, skipped grid steps, clock jumps back), rejected
+        # input messages, non-finite model outputs, failed model steps, callbacks that
+        # raised (logged, the node runs on). Invariant: steps == published + unpublished.
+        self.stats = dict.fromkeys(
+            (*STEP_COUNTERS, 'rejected', 'nonfinite', 'errors', 'callback_errors'), 0)
+        self._steps = StepClock(self._period_ns, round(cfg.max_catchup * _NS), self.stats,
+                                cfg.wrench_decimation)
+        self._settings(cfg)
         # receive time given to twist and load messages: the clock at the last timer
         # callback (no clock read per message; staleness is judged at step resolution)
         self._rx_ns = max(self._now_ns(), 1)
-        self._warned: dict[tuple[str, int], float] = {}
-        self._pending: tuple[Any, NodeConfig, Any, Any] | None = None
-        # counters: timer callbacks that stepped, model steps, wrench rounds published (one
-        # wrench per wheel each), model steps of a clamped gap whose wrench was not published
-        # (only the gap's last one is), rejected input messages, clamped clock gaps, grid
-        # steps not integrated because a gap was clamped, clock jumps back, non-finite model
-        # outputs, failed model steps. Invariant: steps == published + unpublished.
-        self.stats = {'ticks': 0, 'steps': 0, 'published': 0, 'unpublished': 0,
-                      'rejected': 0, 'clamped': 0, 'skipped': 0, 'jumps_back': 0,
-                      'nonfinite': 0, 'errors': 0}
+        self._throttle = Throttle(WARN_PERIOD_S)
+        self._pending: tuple[list[Any], NodeConfig | None, dict[str, Any]] | None = None
+        self._base: NodeConfig | None = None   # the config the unbuilt batches apply to
+        self._batches: list[_Batch] = []       # accepted since _base, replayed by the build
+        self._reverting = False
         self._wrench_pubs = []
         self._slip_pubs = []
         for i, w in enumerate(cfg.wheels):
@@ -159,15 +188,14 @@ class TireNode(Node):
                 ros_io.WrenchStamped, wheel_topic(w, TOPIC_WRENCH), OUTPUT_QOS))
             self._slip_pubs.append(self.create_publisher(
                 ros_io.Float64MultiArray, wheel_topic(w, TOPIC_SLIP), OUTPUT_QOS))
-            # raw (serialized) inputs: ros_io parses the few doubles needed (~1 µs)
-            self.create_subscription(ros_io.TwistStamped, wheel_topic(w, TOPIC_TWIST),
-                                     self._twist_cb(i), INPUT_QOS, raw=True)
-            self.create_subscription(ros_io.Float64, wheel_topic(w, TOPIC_LOAD),
-                                     self._load_cb(i), INPUT_QOS, raw=True)
-            self.create_subscription(ros_io.Float64, wheel_topic(w, TOPIC_CAMBER),
-                                     self._camber_cb(i), INPUT_QOS, raw=True)
-            self.create_subscription(ros_io.Float64, wheel_topic(w, TOPIC_DEFLECTION),
-                                     self._deflection_cb(i), INPUT_QOS, raw=True)
+            # raw (serialized) inputs: ros_wire reads the few doubles needed (~1 µs)
+            for msg_type, topic, cb in (
+                    (ros_io.TwistStamped, TOPIC_TWIST, self._twist_cb(i)),
+                    (ros_io.Float64, TOPIC_LOAD, self._load_cb(i)),
+                    (ros_io.Float64, TOPIC_CAMBER, self._camber_cb(i)),
+                    (ros_io.Float64, TOPIC_DEFLECTION, self._deflection_cb(i))):
+                self.create_subscription(msg_type, wheel_topic(w, topic), cb, INPUT_QOS,
+                                         raw=True)
         self.add_pre_set_parameters_callback(self._pre_set)
         self.add_on_set_parameters_callback(self._on_set)
         self.add_post_set_parameters_callback(self._post_set)
@@ -188,6 +216,16 @@ class TireNode(Node):
         """The tire model in use."""
         return self._model
 
+    @property
+    def rebuilding(self) -> bool:
+        """True while an accepted change waits for its model (built off the executor thread)."""
+        return bool(self._batches)
+
+    @property
+    def _t_model_ns(self) -> int | None:
+        """Clock time the model has been advanced to [ns] (None before the first step)."""
+        return self._steps.t_model_ns
+
     def _build_model(self, cfg: NodeConfig) -> Any:
         """Build the model of `cfg` (fresh transient states)."""
         return self._factory(cfg.transient_model, list(cfg.wheel_params),
@@ -202,68 +240,199 @@ class TireNode(Node):
         return [VerticalModel(p, cfg.preset) if v == 'deflection' else None
                 for p, v in zip(cfg.wheel_params, cfg.vertical, strict=True)]
 
+    def _settings(self, cfg: NodeConfig) -> None:
+        """Take over the step settings of `cfg` (executor thread)."""
+        self._steps.max_catchup_ns = round(cfg.max_catchup * _NS)
+        self._steps.wrench_decimation = cfg.wrench_decimation
+        self._timeout_ns = round(cfg.input_timeout * _NS)
+        self._by_load = [v == 'load' for v in cfg.vertical]
+
     def set_parameters_atomically(self, parameter_list: list[Any]) -> SetParametersResult:
         """As rclpy's, naming the undeclared parameters (rclpy 7.1.6 reports an empty list).
 
-        Both parameter services call this method.
+        Both parameter services call this method: the outermost layer of a set request, so
+        anything unexpected becomes a rejection instead of an exception in the service.
         """
         missing = [p.name for p in parameter_list if not self.has_parameter(p.name)]
         if missing:
             raise ParameterNotDeclaredException(missing)
-        return super().set_parameters_atomically(parameter_list)
+        try:
+            return super().set_parameters_atomically(parameter_list)
+        except ParameterException:
+            raise
+        except Exception as err:
+            self._failed('parameter request', err)
+            return SetParametersResult(successful=False, reason=f'{type(err).__name__}: {err}')
+
+    def _heavy(self, parameters: list[Any]) -> bool:
+        """Return True when the batch needs a new model (read files, build off this thread)."""
+        wheels = self._cfg.wheels
+        for p in parameters:
+            if p.name in MODEL_PARAMS:
+                return True
+            w, _, key = p.name.rpartition('.')
+            if key in MODEL_WHEEL_PARAMS and w in wheels:
+                return True
+        return False
 
     def _pre_set(self, parameters: list[Any]) -> list[Any]:
         """Coerce integer literals for floating-point parameters (and vice versa)."""
-        return ros_params.coerce(self._cfg, parameters)
+        try:
+            return ros_params.coerce(self._cfg, parameters)
+        except Exception as err:   # the outermost layer: validated (and rejected) later
+            self._failed('parameter coercion', err)
+            return parameters
 
     def _on_set(self, parameters: list[Any]) -> SetParametersResult:
-        """Validate the whole batch: build the candidate config (and model) or reject."""
+        """Validate the whole batch, cheaply: no file read, no model built on this thread.
+
+        A batch that needs a new model (``tir_file``, ``transient_model``, ``turn_slip``,
+        ``preset``) is checked by ``ros_params.precheck`` (types, ranges, files exist) and
+        prepared off the executor thread after it is accepted; any other batch is applied
+        here (``ros_params.apply``: a new frozen config, ~0.1 ms).
+        """
         self._pending = None
+        if self._reverting:   # our own revert of a change whose build failed
+            return SetParametersResult(successful=True)
         try:
-            cand = ros_params.apply(self._cfg, parameters)
-            model = vertical = None
-            if cand is not self._cfg:
-                if ros_params.needs_new_model(self._cfg, cand):
-                    model = self._build_model(cand)
-                elif cand.wheel_params != self._cfg.wheel_params:
-                    self._build_model(cand)   # dry run (~0.1 ms): the model accepts them
-                vertical = self._vertical_models(cand)
+            if self._heavy(parameters):
+                ros_params.precheck(self._cfg, parameters)
+                cand = None
+                old = {p.name: self.get_parameter(p.name).value for p in parameters
+                       if self.has_parameter(p.name)}
+            else:
+                cand = ros_params.apply(self._cfg, parameters)
+                old = {}
         except Pac2002Error as err:
             return SetParametersResult(successful=False, reason=str(err))
         except Exception as err:  # the outermost layer: reject and run on (STYLE §3.6)
+            self._failed('parameter validation', err)
             return SetParametersResult(successful=False,
                                        reason=f'{type(err).__name__}: {err}')
-        self._pending = (parameters, cand, model, vertical)
+        self._pending = (parameters, cand, old)
         return SetParametersResult(successful=True)
 
     def _post_set(self, parameters: list[Any]) -> None:
-        """Commit the candidate validated by `_on_set` for this batch."""
+        """Commit the batch validated by `_on_set`, or start building its model."""
         pending, self._pending = self._pending, None
-        if pending is None or pending[0] is not parameters or pending[1] is self._cfg:
+        if self._reverting or pending is None or pending[0] is not parameters:
             return
-        _, cand, model, vertical = pending
+        _, cand, old = pending
+        try:
+            if cand is None:
+                if not self._batches:
+                    self._base = self._cfg
+                self._batches.append(_Batch(parameters, True, old))
+                self._submit()
+            else:
+                if self._batches:   # replayed on the model being built, too
+                    self._batches.append(_Batch(parameters, False, old))
+                if cand is not self._cfg:
+                    self._commit(cand)
+        except Exception as err:
+            self._failed('parameter commit', err)
+
+    def _submit(self) -> None:
+        """Build the config and model of every unbuilt batch on the builder thread."""
+        base, batches = self._base, [b.parameters for b in self._batches]
+
+        def build() -> tuple[NodeConfig, Any, int]:
+            cfg = base
+            for parameters in batches:   # reads .tir files
+                cfg = ros_params.apply(cfg, parameters)
+            model = self._build_model(cfg) if ros_params.needs_new_model(base, cfg) else None
+            return cfg, model, len(batches)
+
+        self._builder.submit(len(batches), build)
+
+    def _take_build(self) -> None:
+        """Swap in a finished build (timer, executor thread): config and model as a whole."""
+        done = self._builder.take()
+        if done is None or not self._batches:
+            return
+        batches, self._batches, self._base = self._batches, [], None
+        if done.error is not None:
+            self._build_failed(done.error, batches)
+            return
+        built, model, n = done.result
+        cand = built
+        for b in batches[n:]:   # accepted while the build ran (light ones only)
+            try:
+                cand = ros_params.apply(cand, b.parameters)
+            except Pac2002Error as err:
+                self.get_logger().warning(f'a parameter change accepted during the model '
+                                          f'rebuild does not apply to the new model: {err}')
+        self._commit(cand, model, built)
+
+    def _build_failed(self, err: BaseException, batches: list[_Batch]) -> None:
+        """Log a failed build and set its parameters back to the values in use."""
+        revert: dict[str, Any] = {}
+        for b in reversed(batches):
+            if b.heavy:
+                revert.update(b.old)
+        for b in batches:
+            if not b.heavy:
+                for p in b.parameters:
+                    revert.pop(p.name, None)
+        why = str(err) if isinstance(err, Pac2002Error) else f'{type(err).__name__}: {err}'
+        self.get_logger().error(
+            f'parameter change not applied: {why}; model {self._cfg.transient_model} on '
+            f'{self._cfg.tir_path} kept; reverted: ' + ', '.join(
+                f'{k}={v!r}' for k, v in revert.items()))
+        self._reverting = True
+        try:
+            self.set_parameters([Parameter(k, value=v) for k, v in revert.items()])
+        finally:
+            self._reverting = False
+
+    def _commit(self, cand: NodeConfig, model: Any = None, built: NodeConfig | None = None
+                ) -> None:
+        """Make `cand` the config in use (executor thread).
+
+        With `model` (built for the config `built`), the model is replaced as a whole, with
+        fresh transient states; the held inputs stay valid. Without, the wheels whose
+        parameters changed get them by ``set_params`` (states kept).
+        """
         old = self._cfg
+        target, ref = (model, built) if model is not None else (self._model, old)
+        for i, (a, b) in enumerate(zip(ref.wheel_params, cand.wheel_params, strict=True)):
+            if a is not b:
+                target.set_params(i, b)
         if model is not None:
-            self._model = model   # fresh states; the held inputs stay valid
+            self._model = model
             self.get_logger().info(
                 f'model {cand.transient_model} (turn_slip={cand.turn_slip}, preset='
                 f'{cand.preset}) on tire {cand.tir_path}: transient states re-initialised')
-        else:
-            for i, (a, b) in enumerate(zip(old.wheel_params, cand.wheel_params, strict=True)):
-                if a is not b:
-                    self._model.set_params(i, b)   # states kept
-        if cand.frame_id != old.frame_id:
-            self._out.set_frames(cand.frame_id)
-        self._vertical = vertical
+        frames = ros_params.frame_ids(cand)
+        if frames != ros_params.frame_ids(old):
+            self._out.set_frames(frames)
+        if (model is not None or cand.wheel_params != old.wheel_params
+                or cand.vertical != old.vertical or cand.preset != old.preset):
+            self._vertical = self._vertical_models(cand)
+        self._settings(cand)
         self._cfg = cand
+
+    # ----------------------------------------------------------------- callbacks' last line
+
+    def _failed(self, where: str, err: BaseException) -> None:
+        """Log an exception that reached the outermost layer of a callback; the node runs on.
+
+        Silent during shutdown (a publish or clock read racing with it).
+        """
+        if not self.context.ok():
+            return
+        self.stats['callback_errors'] += 1
+        n = self._throttle(('failed', where))
+        if n:
+            tb = ''.join(traceback.format_exception(err, limit=-3)).rstrip()
+            self.get_logger().error(f'{where} raised ({n} time(s) since the last report); '
+                                    f'the node runs on:\n{tb}')
 
     # ----------------------------------------------------------------- inputs
 
     def _warn(self, kind: str, i: int, text: str) -> None:
         """Log a warning for (kind, wheel) at most once every WARN_PERIOD_S."""
-        now = time.monotonic()
-        if now - self._warned.get((kind, i), -math.inf) >= WARN_PERIOD_S:
-            self._warned[(kind, i)] = now
+        if self._throttle((kind, i)):
             self.get_logger().warning(text)
 
     def _rejected(self, i: int, topic: str, reason: str, value: Any) -> None:
@@ -276,86 +445,83 @@ class TireNode(Node):
         """Node-clock time [ns] (ROS time under use_sim_time)."""
         return self.get_clock().now().nanoseconds
 
-    def _twist_cb(self, i: int) -> Callable[[bytes], None]:
-        set_twist, parse = self._inputs.set_twist, ros_io.parse_twist
+    def _input_cb(self, i: int, topic: str, parse: Callable[[bytes], Any],
+                  store: Callable[[int, Any], str | None], show: Callable[[Any], str]
+                  ) -> Callable[[bytes], None]:
+        """Raw subscription callback: read (ros_wire), check and store (WheelInputs)."""
+        rejected = self._rejected
 
         def cb(data: bytes) -> None:
-            v = parse(data)
-            if v is None:
-                self._rejected(i, TOPIC_TWIST, UNREADABLE, f'{len(data)} bytes')
-                return
-            reason = set_twist(i, *v, self._rx_ns)
-            if reason is not None:
-                self._rejected(i, TOPIC_TWIST, reason, 'Vx={} Vy={} Ω={} ψ̇={}'.format(*v))
+            try:
+                v = parse(data)
+                if v is None:
+                    rejected(i, topic, UNREADABLE, f'{len(data)} bytes')
+                    return
+                reason = store(i, v)
+                if reason is not None:
+                    rejected(i, topic, reason, show(v))
+            except Exception as err:   # the outermost layer: log and run on
+                self._failed(f'{wheel_topic(self._cfg.wheels[i], topic)} callback', err)
         return cb
+
+    def _twist_cb(self, i: int) -> Callable[[bytes], None]:
+        set_twist = self._inputs.set_twist
+        return self._input_cb(i, TOPIC_TWIST, ros_io.parse_twist,
+                              lambda i, v: set_twist(i, *v, self._rx_ns),
+                              lambda v: 'Vx={} Vy={} Ω={} ψ̇={}'.format(*v))
 
     def _load_cb(self, i: int) -> Callable[[bytes], None]:
-        set_load, parse = self._inputs.set_load, ros_io.parse_float64
-
-        def cb(data: bytes) -> None:
-            value = parse(data)
-            if value is None:
-                self._rejected(i, TOPIC_LOAD, UNREADABLE, f'{len(data)} bytes')
-                return
-            reason = set_load(i, value, self._rx_ns)
-            if reason is not None:
-                self._rejected(i, TOPIC_LOAD, reason, f'Fz={value} N')
-        return cb
+        set_load = self._inputs.set_load
+        return self._input_cb(i, TOPIC_LOAD, ros_io.parse_float64,
+                              lambda i, v: set_load(i, v, self._rx_ns), lambda v: f'Fz={v} N')
 
     def _camber_cb(self, i: int) -> Callable[[bytes], None]:
-        def cb(data: bytes) -> None:
-            value = ros_io.parse_float64(data)
-            if value is None:
-                self._rejected(i, TOPIC_CAMBER, UNREADABLE, f'{len(data)} bytes')
-                return
-            reason = self._inputs.set_camber(i, value)
-            if reason is not None:
-                self._rejected(i, TOPIC_CAMBER, reason, f'γ={value} rad')
-        return cb
+        return self._input_cb(i, TOPIC_CAMBER, ros_io.parse_float64, self._inputs.set_camber,
+                              lambda v: f'γ={v} rad')
 
     def _deflection_cb(self, i: int) -> Callable[[bytes], None]:
-        def cb(data: bytes) -> None:   # the true clock: the deflection rate needs it
-            value = ros_io.parse_float64(data)
-            if value is None:
-                self._rejected(i, TOPIC_DEFLECTION, UNREADABLE, f'{len(data)} bytes')
-                return
-            reason = self._inputs.set_deflection(i, value, max(self._now_ns(), 1))
-            if reason is not None:
-                self._rejected(i, TOPIC_DEFLECTION, reason, f'ρ={value} m')
-        return cb
+        set_deflection = self._inputs.set_deflection   # the true clock: the rate needs it
+        return self._input_cb(i, TOPIC_DEFLECTION, ros_io.parse_float64,
+                              lambda i, v: set_deflection(i, v, max(self._now_ns(), 1)),
+                              lambda v: f'ρ={v} m')
 
     # ----------------------------------------------------------------- stepping
 
     def _update_live(self, now: int) -> None:
-        """Decide per wheel whether its inputs are present and fresh; set the model load."""
-        cfg, inp = self._cfg, self._inputs
-        timeout = round(cfg.input_timeout * _NS)
-        for i in range(self._n):
-            src = inp.load_ns[i] if cfg.vertical[i] == 'load' else inp.deflection_ns[i]
-            tw = inp.twist_ns[i]
-            ok = tw > 0 and src > 0 and (
-                timeout == 0 or (now - tw <= timeout and now - src <= timeout))
-            if ok != self._live[i]:
-                self._live[i] = ok
-                self._model.reset(self._mask[i])
-                w = cfg.wheels[i]
-                if ok:
-                    self.get_logger().info(f'{w}: inputs present, stepping the tire model')
-                elif tw and src:
-                    self._warn('stale', i, f'{w}: inputs older than {cfg.input_timeout:g} s; '
-                               'publishing a zero wrench, transient states reset')
-            if not (tw and src):
+        """Classify every wheel (liveness.py), reset those that start or stop; set Fz."""
+        cfg, inp, by_load = self._cfg, self._inputs, self._by_load
+        n = self._n
+        src = [inp.load_ns[i] if by_load[i] else inp.deflection_ns[i] for i in range(n)]
+        contact = [(inp.Fz[i] if by_load[i] else inp.rho[i]) > 0.0 for i in range(n)]
+        for c in self._liveness.update(now, self._timeout_ns, inp.twist_ns, src, contact):
+            if c.reset:
+                self._model.reset(self._mask[c.i])
+            self._announce(c)
+        state, live, fz = self._liveness.state, self._live, self._fz
+        for i in range(n):
+            if state[i] == MISSING:
                 w = cfg.wheels[i]
                 self._warn('missing', i, f'{w}: waiting for {w}/{TOPIC_TWIST} and '
                            f'{w}/{cfg.vertical[i]}; publishing a zero wrench')
-            if not ok:
-                self._fz[i] = 0.0
-            elif cfg.vertical[i] == 'load':
-                self._fz[i] = inp.Fz[i]
+            if not live[i]:
+                fz[i] = 0.0
+            elif by_load[i]:
+                fz[i] = inp.Fz[i]
             else:   # Fz from deflection (vertical.py), E116 terms from the last step
-                self._fz[i] = float(self._vertical[i].force(
+                fz[i] = float(self._vertical[i].force(
                     inp.rho[i], inp.rho_dot[i], inp.gamma[i], inp.omega[i],
                     self._last_fxy[0][i], self._last_fxy[1][i]))
+
+    def _announce(self, c: Change) -> None:
+        """Log a wheel's liveness change."""
+        w = self._cfg.wheels[c.i]
+        if c.new == STALE:
+            self._warn('stale', c.i, f'{w}: inputs older than {self._cfg.input_timeout:g} s; '
+                       'publishing a zero wrench, transient states reset')
+        elif c.reset:
+            self.get_logger().info(f'{w}: inputs present, stepping the tire model')
+        else:   # live <-> lifted, states kept
+            self.get_logger().debug(f'{w}: {c.new}')
 
     def _restamp(self, now: int) -> None:
         """Give every input received so far the time `now` (e.g. before the first /clock)."""
@@ -366,59 +532,52 @@ class TireNode(Node):
                     stamps[i] = max(now, 1)
 
     def _on_timer(self) -> None:
-        """Advance the model to the clock in steps of 1/rate_hz and publish (executor thread)."""
+        """Timer callback (executor thread): swap in a finished build, then step."""
+        try:
+            if self._builder.ready:
+                self._take_build()
+            self._step()
+        except Exception as err:   # the outermost layer: log and run on
+            self._failed('timer', err)
+
+    def _step(self) -> None:
+        """Advance the model to the clock in steps of 1/rate_hz and publish (stepping.py)."""
         now = self._now_ns()
         self._rx_ns = max(now, 1)
-        h = self._period_ns
-        t = self._t_model_ns
-        if t is None:   # the first step: what arrived before counts as received now
-            t = now - h
+        clock = self._steps
+        tick = clock.tick(now)
+        if tick.first:   # what arrived before the first step counts as received now
             self._restamp(now)
-        lag = now - t
-        if lag <= 0:
-            if lag < -h:   # the clock went back (e.g. a simulation restart)
-                self._t_model_ns = now
+        if tick.n == 0:
+            if tick.jump_back_ns:   # the clock went back (e.g. a simulation restart)
                 self._model.reset()
-                self.stats['jumps_back'] += 1
-                self.get_logger().warning(
-                    f'clock jumped back by {-lag / _NS:.6g} s; transient states reset')
+                self.get_logger().warning(f'clock jumped back by {tick.jump_back_ns / _NS:.6g} '
+                                          's; transient states reset')
             return
-        n = max(1, (lag + h // 2) // h)
-        n_max = max(1, round(self._cfg.max_catchup * _NS / h))
-        clamped = n > n_max
-        if clamped:
-            self.stats['clamped'] += 1
-            self.stats['skipped'] += n - n_max
-            self._warn('catchup', -1, f'clock advanced {lag / _NS:.6g} s since the last step '
-                       f'(pause or time jump); integrating only {n_max * h / _NS:.6g} s')
-            n, t = n_max, now - n_max * h
+        if tick.skipped:
+            self._warn('catchup', -1, f'clock advanced {tick.lag_ns / _NS:.6g} s since the '
+                       f'last step (pause or time jump); integrating only '
+                       f'{clock.max_catchup_ns / _NS:.6g} s')
         self._update_live(now)
-        wheel = self._wheel
-        dt = h / _NS
-        step = self._step_rows
+        h = clock.period_ns
+        dt, t0, publish = h / _NS, tick.t0_ns, tick.publish
+        wheel, step = self._wheel, self._step_rows
         try:
-            for k in range(1, n + 1):
+            for k in range(1, tick.n + 1):
                 try:
                     rows = step(dt, wheel)
                 except Exception as err:   # a model failure must not stop the node
                     if not self.context.ok():
                         return
                     rows = self._model_failed(err)
-                # one wrench per step (a late tick catches up with all of them); after a
-                # clamped gap (pause, time jump) only the last one
-                if not clamped or k == n:
-                    self._publish(t + k * h, rows)
+                if k in publish:   # every step (decimation: every N-th; a clamped gap: last)
+                    self._publish(t0 + k * h, rows)
         except Exception:
-            if self.context.ok():
-                raise
-            return   # shutdown (SIGINT/SIGTERM) during the callback: publishing is over
-        stats = self.stats
-        stats['ticks'] += 1
-        stats['steps'] += n
-        if clamped:
-            stats['unpublished'] += n - 1
-        # committed last: whoever sees the model time also sees the steps that reached it
-        self._t_model_ns = t + n * h
+            if not self.context.ok():
+                return   # shutdown (SIGINT/SIGTERM) during the callback: publishing is over
+            clock.commit(tick)   # the steps ran: the model time moves on
+            raise
+        clock.commit(tick)   # the model time last: whoever sees it also sees the steps
 
     def _step_rows(self, dt: float, wheel: Any) -> list[tuple[float, ...]]:
         """One model step as per-wheel rows of the TireForces fields.
@@ -478,7 +637,8 @@ class TireNode(Node):
         return (0.0,) * 6
 
     def destroy_node(self) -> None:
-        """Detach the log forwarding, then destroy the node."""
+        """Stop the model builder, detach the log forwarding, then destroy the node."""
+        self._builder.close()
         logging.getLogger('pac2002_ros').removeHandler(self._log_handler)
         super().destroy_node()
 
@@ -499,8 +659,8 @@ def make_executor(kind: str = 'events', context: Any = None) -> Any:
     raise ValueError(f'executor must be one of {EXECUTORS}, got {kind!r}')
 
 
-def spin(executor: Any, context: Any = None) -> None:
-    """Spin `executor` until its context shuts down.
+def spin(executor: Any, context: Any = None, stop: threading.Event | None = None) -> None:
+    """Spin `executor` until its context shuts down (or `stop` is set).
 
     A ``spin_once`` loop: on rclpy 7.1.6 ``EventsExecutor.spin()`` did not fire timers in our
     runs (a 1 kHz timer stayed silent for seconds), while ``spin_once`` serves them at the full
@@ -510,17 +670,57 @@ def spin(executor: Any, context: Any = None) -> None:
     ctx = context if context is not None else rclpy.get_default_context()
     down = []
     ctx.on_shutdown(lambda: down.append(True))
+    stopped = stop.is_set if stop is not None else (lambda: False)
     spin_once = executor.spin_once
-    while not down and ctx.ok():
+    while not down and not stopped() and ctx.ok():
         try:
             for _ in range(SPIN_BATCH):
                 spin_once(timeout_sec=0.5)
-                if down:
+                if down or stopped():
                     break
         except Exception:
-            if ctx.ok():
+            if ctx.ok() and not stopped():
                 raise
             break   # a callback that raced with shutdown
+
+
+class _Signals:
+    """SIGINT and SIGTERM as a stop request: no exception is raised inside a callback.
+
+    rclpy's own handlers are off (``SignalHandlerOptions.NO``): Python's default SIGINT
+    handler raised KeyboardInterrupt wherever the main thread was, often inside the timer
+    callback (the EventsExecutor then logged ``[FATAL] ... Exception in 'timers' callback``
+    and a traceback). Here a signal sets :attr:`stop`, which ends :func:`spin` after the
+    callback in progress. Before spinning (startup), a signal aborts with KeyboardInterrupt
+    (caught by :func:`main`); while cleaning up it is ignored; a third signal while spinning
+    raises KeyboardInterrupt (a callback that never returns).
+    """
+
+    def __init__(self) -> None:
+        self.stop = threading.Event()
+        self.phase = 'start'           # 'start' | 'spin' | 'stop'
+        self._count = 0
+        self._old: dict[int, Any] = {}
+
+    def install(self) -> bool:
+        """Install the handlers (main thread only); return False when they could not be."""
+        if threading.current_thread() is not threading.main_thread():
+            return False
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            self._old[sig] = signal.signal(sig, self._handle)
+        return True
+
+    def restore(self) -> None:
+        """Put the previous handlers back."""
+        for sig, old in self._old.items():
+            signal.signal(sig, old)
+        self._old.clear()
+
+    def _handle(self, signum: int, frame: Any) -> None:
+        self._count += 1
+        self.stop.set()
+        if self.phase == 'start' or (self.phase == 'spin' and self._count >= 3):
+            raise KeyboardInterrupt
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -547,23 +747,32 @@ def main(args: Sequence[str] | None = None) -> int:
     """
     argv = list(sys.argv if args is None else args)
     opts = _parser().parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
-    rclpy.init(args=argv)
+    signals = _Signals()
+    own = signals.install()
     node = None
+    code = 0
     try:
+        rclpy.init(args=argv, signal_handler_options=(
+            SignalHandlerOptions.NO if own else SignalHandlerOptions.ALL))
         node = TireNode()
         executor = make_executor(opts.executor)
         executor.add_node(node)
-        spin(executor)
+        signals.phase = 'spin'
+        spin(executor, stop=signals.stop)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (Pac2002Error, ParameterException) as err:
         print(f'tire_node: error: {err}', file=sys.stderr)
-        return 2
+        code = 2
     finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+        signals.phase = 'stop'
+        try:
+            if node is not None:
+                node.destroy_node()
+            rclpy.try_shutdown()
+        finally:
+            signals.restore()
+    return code
 
 
 if __name__ == '__main__':

@@ -41,6 +41,7 @@ INPUT_TIMEOUT = 'input_timeout'
 MAX_CATCHUP = 'max_catchup'
 OUTPUT_POINT = 'output_point'
 SLIP_DECIMATION = 'slip_decimation'
+WRENCH_DECIMATION = 'wrench_decimation'
 SCALING_PREFIX = 'scaling.'
 MU = 'mu'                  # per wheel: '<W>.mu'
 FRAME_ID = 'frame_id'      # per wheel: '<W>.frame_id'
@@ -90,6 +91,8 @@ GLOBAL_SPECS = (
          'cut to this and logged', lo=0.0, hi=10.0),
     Spec(OUTPUT_POINT, 'str', 'contact', 'reference point of the published moments',
          choices=OUTPUT_POINTS),
+    Spec(WRENCH_DECIMATION, 'int', 1, "publish every N-th model step's wrench (1 = every "
+         'step); the model still steps at rate_hz', lo=1, hi=1000000),
     Spec(SLIP_DECIMATION, 'int', 10, 'publish W/slip with every N-th wrench (1 = every '
          'time, 0 = never)', lo=0, hi=1000000),
 )
@@ -97,8 +100,8 @@ WHEEL_SPECS = (
     Spec(MU, 'double', 1.0, 'friction factor of this wheel: multiplies LMUX and LMUY '
          '(mu-split, wet patch); takes effect at the next step, states kept', lo=0.0,
          hi=MU_MAX),
-    Spec(FRAME_ID, 'str', '', "header.frame_id of this wheel's wrench and slip "
-         "(default '<wheel>_contact')"),
+    Spec(FRAME_ID, 'str', '', "header.frame_id of this wheel's wrench and slip; '' (default) "
+         "follows output_point: '<wheel>_contact', or '<wheel>_wheel' at the wheel centre"),
     Spec(VERTICAL, 'str', 'load', "'load': Fz from W/load; 'deflection': Fz from "
          'W/deflection through the tire vertical model', choices=VERTICAL_MODES),
 )
@@ -107,7 +110,7 @@ _WHEEL = {s.name: s for s in WHEEL_SPECS}
 
 __all__ = [
     'GLOBAL_SPECS', 'MU', 'SCALING_PREFIX', 'WHEEL_SPECS', 'NodeConfig', 'apply', 'coerce',
-    'declare', 'needs_new_model', 'resolve_tir',
+    'declare', 'frame_ids', 'needs_new_model', 'precheck', 'resolve_tir',
 ]
 
 
@@ -137,6 +140,7 @@ class NodeConfig:
     max_catchup: float
     output_point: str
     slip_decimation: int
+    wrench_decimation: int
     scaling: Mapping[str, float]
     mu: tuple[float, ...]
     frame_id: tuple[str, ...]
@@ -311,14 +315,14 @@ def declare(node: Any) -> NodeConfig:
     per = {s.name: [] for s in WHEEL_SPECS}
     for w in wheels:
         for s in WHEEL_SPECS:
-            spec = dataclasses.replace(s, name=f'{w}.{s.name}',
-                                       default=f'{w}_contact' if s.name == FRAME_ID else s.default)
+            spec = dataclasses.replace(s, name=f'{w}.{s.name}')   # W.frame_id '': frame_ids()
             per[s.name].append(_declare(node, spec))
     return NodeConfig(
         wheels=wheels, tir_file=g[TIR_FILE], tir_path=str(path), tire=tire,
         transient_model=g[TRANSIENT_MODEL], turn_slip=g[TURN_SLIP], preset=g[PRESET],
         rate_hz=g[RATE_HZ], input_timeout=g[INPUT_TIMEOUT], max_catchup=g[MAX_CATCHUP],
         output_point=g[OUTPUT_POINT], slip_decimation=g[SLIP_DECIMATION],
+        wrench_decimation=g[WRENCH_DECIMATION],
         scaling=MappingProxyType(scaling), mu=tuple(per[MU]), frame_id=tuple(per[FRAME_ID]),
         vertical=tuple(per[VERTICAL]), wheel_params=_wheel_params(tire, scaling, per[MU]))
 
@@ -437,3 +441,58 @@ def coerce(cfg: NodeConfig, parameters: Sequence[Parameter]) -> list[Parameter]:
             p = Parameter(p.name, Parameter.Type.INTEGER, int(p.value))
         out.append(p)
     return out
+
+
+def frame_ids(cfg: NodeConfig) -> tuple[str, ...]:
+    """Return the header.frame_id of each wheel's messages.
+
+    ``W.frame_id`` (``cfg.frame_id``, the parameter as given), or when it is ``''`` (the
+    default) ``W_contact`` with ``output_point = contact`` and ``W_wheel`` with
+    ``wheel_center``: the frame follows the reference point of the moments.
+    """
+    suffix = '_wheel' if cfg.output_point == 'wheel_center' else '_contact'
+    return tuple(f or w + suffix for w, f in zip(cfg.wheels, cfg.frame_id, strict=True))
+
+
+def precheck(cfg: NodeConfig, parameters: Iterable[Parameter]) -> None:
+    """Check a batch cheaply (no file is read): types, ranges, choices, read-only, files exist.
+
+    What :func:`apply` checks except the contents of .tir files, for the batches whose
+    :func:`apply` runs off the node's executor thread (it reads files).
+
+    Parameters
+    ----------
+    cfg : NodeConfig
+        The config in use.
+    parameters : iterable of rclpy.parameter.Parameter
+        The batch of a set request (names not ours are ignored).
+
+    Raises
+    ------
+    ParamError
+        A value is invalid, or a .tir file named does not exist (the message names the
+        parameter).
+    """
+    for p in parameters:
+        value = p.value
+        if p.name == WHEELS:
+            raise ParamError(WHEELS, value, 'read-only (set it at startup)')
+        spec, _ = _spec_of(cfg, p.name)
+        if spec is None:
+            continue
+        if spec.read_only:
+            raise ParamError(p.name, value, 'read-only (set it at startup)')
+        if p.type_ == Parameter.Type.NOT_SET:
+            raise ParamError(p.name, value, 'cannot be undeclared')
+        if p.name.startswith(SCALING_PREFIX):
+            try:
+                check_scaling(p.name[len(SCALING_PREFIX):], value)
+            except ParamError as err:
+                raise ParamError(p.name, value, err.reason) from err
+            continue
+        value = check(spec, p.name, value)
+        if spec.name == TIR_FILE and (value or p.name == TIR_FILE):   # '' per wheel: the node's
+            try:
+                resolve_tir(value)
+            except ParamError as err:
+                raise ParamError(p.name, value, err.reason) from err

@@ -160,34 +160,44 @@ def test_transient_model_swap_at_runtime(make_tire, wait_until, direct, tire_par
     old = node.model
     res = probe.set_params(transient_model='steady_state')
     assert res[0].successful, res[0].reason
-    assert node.model is not old
+    # built off the executor thread while the old model steps, then swapped in whole
+    assert wait_until(lambda: not node.rebuilding and node.model is not old, 10.0)
     assert node.model.name == 'steady_state'
     got = np.array(probe.fresh(node, 'fl', **feed))
     out = direct(tire_params, 'steady_state', 1, 2e-3, VX, 0.5, VX / 0.3, 0.0, 0.0, FZ)
     ref = np.array([out.Fx[0], out.Fy[0], out.Fz[0], out.Mx[0], out.My[0], out.Mz[0]])
     np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-9)
     assert probe.set_params(transient_model='stretched_string', turn_slip=True)[0].successful
+    assert wait_until(lambda: not node.rebuilding, 10.0)
     hold(probe, wait_until, ('fl',), n_new=5, **feed)
     assert node.model.name == 'stretched_string'
+    assert node.config.turn_slip is True
 
 
-def test_tir_file_swap_validated_first(make_tire, wait_until, tmp_path):
+def test_tir_file_swap_read_first_reverted_when_unreadable(make_tire, wait_until, tmp_path):
     from pathlib import Path
     node, probe = make_tire(wheels=('fl',), transient_model='steady_state', rate_hz=200.0)
     feed = dict(Vx=VX, Vy=0.5, omega=VX / 0.3, Fz=FZ)
     first = probe.fresh(node, 'fl', **feed)
+    # the file is read off the executor thread, after the request is accepted (it exists):
+    # unreadable, the old tire and model stay and the parameter is set back
     bad = tmp_path / 'broken.tir'
     bad.write_text("[MODEL]\nPROPERTY_FILE_FORMAT = 'PAC2002'\n[DIMENSION]\nUNLOADED_RADIUS = x\n")
     cfg, model = node.config, node.model
-    res = probe.set_params(tir_file=str(bad))
-    assert not res[0].successful
-    assert 'broken.tir' in res[0].reason, res[0].reason
-    assert node.config is cfg
+    res = probe.set_params(tir_file=str(bad), scaling__LMUY=0.5)
+    assert all(r.successful for r in res), [r.reason for r in res]
+    assert wait_until(lambda: not node.rebuilding, 10.0)
+    assert wait_until(lambda: node.get_parameter('tir_file').value == cfg.tir_file, 5.0)
+    assert node.config.tir_path == cfg.tir_path
     assert node.model is model
+    assert node.config.scaling['LMUY'] == 0.5     # SetParameters: one request per parameter
     other = Path(__file__).resolve().parents[1] / 'data' / 'tir' / 'MagicFormula52_Parameters.tir'
+    assert probe.set_params(scaling__LMUY=1.0)[0].successful
     res = probe.set_params(tir_file=str(other))
     assert res[0].successful, res[0].reason
+    assert wait_until(lambda: not node.rebuilding, 10.0)
     assert node.config.tir_path == str(other)
+    assert node.get_parameter('tir_file').value == str(other)
     assert node.model is not model
     second = probe.fresh(node, 'fl', **feed)
     assert second[1] != first[1]

@@ -81,7 +81,7 @@ def test_demo_runs_and_ends_by_itself(ros_context, tmp_path):
 @pytest.mark.parametrize(('name', 'wheels'), [('default', ('wheel',)),
                                               ('four_wheel', ('fl', 'fr', 'rl', 'rr'))])
 def test_config_files(ros_context, model_factory, name, wheels):
-    from pac2002_ros import resources
+    from pac2002_ros import resources, ros_params
     from pac2002_ros.node import TireNode
     from pac2002_ros.ros_params import GLOBAL_SPECS
 
@@ -92,7 +92,7 @@ def test_config_files(ros_context, model_factory, name, wheels):
     try:
         cfg = node.config
         assert cfg.wheels == wheels
-        assert cfg.frame_id == tuple(f'{w}_contact' for w in wheels)
+        assert ros_params.frame_ids(cfg) == tuple(f'{w}_contact' for w in wheels)
         assert cfg.mu == (1.0,) * len(wheels)
         # the files state the built-in defaults
         for spec in GLOBAL_SPECS:

@@ -113,7 +113,10 @@ def test_declare_defaults_and_descriptors():
     assert cfg.wheels == ('fl', 'fr')
     assert cfg.transient_model == 'contact_mass'
     assert cfg.rate_hz == 1000.0
-    assert cfg.frame_id == ('fl_contact', 'fr_contact')
+    assert cfg.frame_id == ('', '')
+    assert ros_params.frame_ids(cfg) == ('fl_contact', 'fr_contact')
+    center = config(wheels=['fl', 'fr'], output_point='wheel_center', fr__frame_id='x')
+    assert ros_params.frame_ids(center) == ('fl_wheel', 'x')
     assert cfg.mu == (1.0, 1.0)
     assert cfg.scaling['LMUY'] == tire.LMUY
     for name, d in node.declared.items():
