@@ -303,7 +303,7 @@ def test_diagnostics_follow_the_wheels(hub_tire, wait_until):
     assert wait_until(lambda: level('h', 'stale') and level('r', 'stale'), 5.0)
 
 
-def test_per_wheel_tire_side_and_input_parameters(hub_tire, tire_params):
+def test_per_wheel_tire_side_and_input_parameters(hub_tire, tire_params, wait_until):
     from rclpy.parameter import Parameter
 
     hmmwv = str(TIR_DIR / 'HMMWV_Pac02Tire.tir')
@@ -330,6 +330,8 @@ def test_per_wheel_tire_side_and_input_parameters(hub_tire, tire_params):
     # accepted: the side flips, the right wheel goes back to the node's tire; new model
     res = probe.set_params(fl__side='right', fr__tir_file='', road_height=0.5)
     assert all(r.successful for r in res), [r.reason for r in res]
+    # a new model is built off the executor thread, then swapped in whole
+    assert wait_until(lambda: not node.rebuilding and node.config.mirror[0], 10.0)
     new = node.config
     assert new.mirror == (True, True)          # both right, both tires LEFT
     assert new.wheel_tires[1] is new.tire
