@@ -1,0 +1,134 @@
+"""Process faults of `python -m pac2002_ros.node` (issue 12, 13): signals at random moments of
+a fed step loop, hostile payloads from another process, SIGKILL and restart."""
+
+import os
+from pathlib import Path
+import random
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+WHEELS = ('fl', 'fr', 'rl', 'rr')
+FEED = dict(Vx=15.0, Vy=0.3, omega=50.0, Fz=3500.0)
+BAD_STDERR = ('Traceback', 'FATAL', "Exception in '", 'terminate called')
+
+
+def env_for(domain_id: int) -> dict[str, str]:
+    env = dict(os.environ)
+    env['ROS_DOMAIN_ID'] = str(domain_id)
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    env['PYTHONPATH'] = os.pathsep.join(p for p in (str(ROOT), env.get('PYTHONPATH')) if p)
+    return env
+
+
+def start(ros_context, *extra) -> subprocess.Popen:
+    cmd = [sys.executable, '-m', 'pac2002_ros.node', '--ros-args',
+           '-p', f'wheels:=[{", ".join(WHEELS)}]', '-p', 'rate_hz:=1000',
+           '-p', 'transient_model:=contact_mass', *extra]
+    return subprocess.Popen(cmd, env=env_for(ros_context.get_domain_id()), cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+
+
+def fed(probe, w='fl') -> bool:
+    for x in WHEELS:
+        probe.feed(x, **FEED)
+    last = probe.last(w)
+    return last is not None and last[2] == FEED['Fz']
+
+
+def stop(proc, sig=signal.SIGINT, timeout_s=20.0) -> str:
+    """Send `sig`, wait for the exit; return stderr (the process is killed if it hangs)."""
+    try:
+        proc.send_signal(sig)
+        _, err = proc.communicate(timeout=timeout_s)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    return err
+
+
+@pytest.mark.slow
+def test_signals_at_random_moments_of_the_step_loop(ros_context, make_probe, wait_until):
+    """No traceback on SIGINT/SIGTERM wherever the fed 4-wheel 1 kHz loop is (issue 13)."""
+    probe = make_probe(list(WHEELS))
+    rng = random.Random(12)
+    for sig in (signal.SIGINT, signal.SIGINT, signal.SIGTERM, signal.SIGINT, signal.SIGTERM):
+        proc = start(ros_context)
+        try:
+            probe.clear()
+            assert wait_until(lambda: fed(probe), 30.0, interval_s=0.01), 'no wrench'
+            end = time.monotonic() + rng.uniform(0.0, 0.6)
+            while time.monotonic() < end:   # fed at 100 Hz up to the signal
+                fed(probe)
+                time.sleep(0.01)
+        finally:
+            err = stop(proc, sig)
+        assert proc.returncode == 0, err[-3000:]
+        for bad in BAD_STDERR:
+            assert bad not in err, err[-3000:]
+
+
+def test_hostile_payloads_from_another_process_node_keeps_publishing(ros_context, make_probe,
+                                                                     wait_until):
+    from rclpy.serialization import serialize_message
+
+    from pac2002_ros import ros_io
+
+    probe = make_probe(list(WHEELS))
+    proc = start(ros_context, '-p', 'fr.vertical:=deflection')
+    try:
+        assert wait_until(lambda: fed(probe), 30.0, interval_s=0.01), 'no wrench'
+        valid = serialize_message(ros_io.TwistStamped())
+        bad_twist = [valid[:k] for k in range(5, len(valid), 4)] + [b'\x00\x01\x00\x00\xff']
+        bad_float = [b'\x00\x01\x00\x00\x01', b'\xff' * 12, b'\x00\x01', b'\x00\x0b\x00']
+        for _ in range(3):
+            for w in WHEELS:
+                for d in bad_twist:
+                    probe.twist[w].publish(d)
+                for d in bad_float:
+                    for pub in (probe.load[w], probe.camber[w], probe.deflection[w]):
+                        pub.publish(d)
+                time.sleep(0.01)
+            fed(probe)
+        n = probe.count('rr')
+        assert wait_until(lambda: (fed(probe), probe.count('rr') > n + 100)[1], 10.0,
+                          interval_s=0.01), 'the node stopped publishing'
+        assert proc.poll() is None
+    finally:
+        err = stop(proc)
+    assert proc.returncode == 0, err[-3000:]
+    assert 'unreadable' in err
+    for bad in BAD_STDERR:
+        assert bad not in err, err[-3000:]
+
+
+def first_wrench_s(ros_context, probe, wait_until) -> tuple[subprocess.Popen, float]:
+    """Start a node process; return it and the time to its first fed wrench [s]."""
+    probe.clear()
+    t0 = time.monotonic()
+    proc = start(ros_context)
+    ok = wait_until(lambda: fed(probe), 60.0, interval_s=0.005)
+    dt = time.monotonic() - t0
+    if not ok:
+        stop(proc)
+        pytest.fail('no wrench from the node process')
+    return proc, dt
+
+
+def test_sigkill_then_restart_publishes_promptly(ros_context, make_probe, wait_until):
+    """A node killed with SIGKILL and started again publishes within 3 s of its start (or,
+    on a machine slower than that, no later than a fresh start took in the same run)."""
+    probe = make_probe(list(WHEELS))
+    proc, fresh = first_wrench_s(ros_context, probe, wait_until)
+    proc.kill()              # SIGKILL: no cleanup, its DDS participant left behind
+    proc.communicate()
+    proc, again = first_wrench_s(ros_context, probe, wait_until)
+    err = stop(proc)
+    print(f'first wrench after start: fresh {fresh:.2f} s, after SIGKILL {again:.2f} s')
+    assert proc.returncode == 0, err[-3000:]
+    assert again <= max(3.0, 1.5 * fresh), (fresh, again)
