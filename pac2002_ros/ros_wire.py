@@ -25,7 +25,7 @@ from typing import Any, NamedTuple
 
 __all__ = [
     'CDR_LE_HEADER', 'ENCAPSULATIONS', 'OTHER_KINDS', 'Odometry', 'pack_wrench', 'parse_float64',
-    'parse_odometry', 'parse_twist', 'wrench_struct',
+    'parse_odometry', 'parse_twist', 'parse_wrench', 'wrench_struct',
 ]
 
 Fallback = Callable[[bytes], Any]
@@ -42,6 +42,7 @@ _HEADER = 4                              # encapsulation header [bytes]
 _UINT32 = {'<': struct.Struct('<I'), '>': struct.Struct('>I')}
 _DOUBLE = {k: struct.Struct(e + 'd') for k, (e, _) in ENCAPSULATIONS.items()}
 _TWIST = {k: struct.Struct(e + 'dd16xdd') for k, (e, _) in ENCAPSULATIONS.items()}
+_WRENCH = {k: struct.Struct(e + '6d') for k, (e, _) in ENCAPSULATIONS.items()}
 _STAMP = {k: struct.Struct(e + 'iI') for k, (e, _) in ENCAPSULATIONS.items()}
 _POSE_TWIST = {k: struct.Struct(e + '7d288x6d') for k, (e, _) in ENCAPSULATIONS.items()}
 _COVARIANCE = 36 * 8                     # a float64[36] covariance [bytes]
@@ -210,6 +211,36 @@ def parse_odometry(data: bytes, fallback: Fallback | None = None) -> Odometry | 
         return None
     return Odometry(sec, nanosec, frame_id, child_frame_id,
                     *_POSE_TWIST[kind].unpack_from(data, p))
+
+
+def parse_wrench(data: bytes, fallback: Fallback | None = None
+                 ) -> tuple[int, int, float, float, float, float, float, float] | None:
+    """Return (sec, nanosec, Fx, Fy, Fz, Mx, My, Mz) of a serialized WrenchStamped.
+
+    Parameters
+    ----------
+    data : bytes
+        The serialized geometry_msgs/WrenchStamped (e.g. the node's W/wrench, raw).
+    fallback : callable, optional
+        Reader of the encapsulation kinds in :data:`OTHER_KINDS` (returns the same tuple).
+
+    Returns
+    -------
+    tuple or None
+        header.stamp and the wrench [N, N m]; None when `data` cannot be read.
+    """
+    kind = bytes(data[:2])
+    enc = ENCAPSULATIONS.get(kind)
+    if enc is None:
+        return _call(fallback, data) if kind in OTHER_KINDS else None
+    endian, align = enc
+    p = _string_end(data, 8, endian)
+    if p < 0:
+        return None
+    p = _HEADER + _align(p, align)
+    if len(data) < p + 48:
+        return None
+    return (*_STAMP[kind].unpack_from(data, _HEADER), *_WRENCH[kind].unpack_from(data, p))
 
 
 def wrench_struct(frame_id: str) -> struct.Struct:

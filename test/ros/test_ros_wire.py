@@ -32,6 +32,7 @@ KINDS = [(b'\x00\x00', '>', 8), (b'\x00\x01', '<', 8), (b'\x00\x06', '>', 4),
 KIND_IDS = ['CDR_BE', 'CDR_LE', 'CDR2_BE', 'CDR2_LE']
 OTHER = [b'\x00\x02', b'\x00\x03', b'\x00\x08', b'\x00\x09', b'\x00\x0a', b'\x00\x0b']
 PARSERS = [ros_wire.parse_twist, ros_wire.parse_float64, ros_wire.parse_odometry,
+           ros_wire.parse_wrench,
            ros_io.parse_twist, ros_io.parse_float64]
 
 
@@ -274,6 +275,28 @@ def test_other_kinds_use_the_fallback_and_its_errors_are_rejections():
     assert ros_io.parse_twist(data[:9]) is None      # rclpy cannot read it: no exception
     assert ros_io.parse_float64(b'\x00\x0b\x00\x00\x01') is None
     assert ros_wire.parse_odometry(b'\x07\x07', lambda d: 1.0) is None   # not a known kind
+
+
+@pytest.mark.parametrize(('kind', 'e', 'a'), KINDS, ids=KIND_IDS)
+@given(frame_id=frames, stamp=stamps, vals=st.lists(doubles, min_size=6, max_size=6))
+@fuzz
+def test_parse_wrench_every_kind(kind, e, a, frame_id, stamp, vals):
+    data = cdr_twist(kind, e, a, frame_id, vals, stamp)     # same layout as a WrenchStamped
+    assert same(ros_wire.parse_wrench(data), (*stamp, *vals))
+    for cut in (0, 7, len(data) - 1):
+        assert ros_wire.parse_wrench(data[:cut]) is None
+
+
+def test_parse_wrench_of_rclpy_and_of_our_writer():
+    from geometry_msgs.msg import WrenchStamped
+
+    m = WrenchStamped()
+    m.header.frame_id = 'fl_contact'
+    m.header.stamp.sec, m.header.stamp.nanosec = 9, 8
+    m.wrench.force.x, m.wrench.torque.z = 1.5, -2.5
+    assert ros_wire.parse_wrench(serialize_message(m)) == (9, 8, 1.5, 0.0, 0.0, 0.0, 0.0, -2.5)
+    data = ros_wire.pack_wrench(ros_wire.wrench_struct('x'), b'x\x00', 1, 2, 1, 2, 3, 4, 5, 6)
+    assert ros_wire.parse_wrench(data) == (1, 2, 1.0, 2.0, 3.0, 4.0, 5.0, 6.0)
 
 
 def test_wrench_layout_reads_back():
