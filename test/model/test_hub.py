@@ -265,3 +265,29 @@ def test_rejected_inputs(bad):
 def test_garbage_types_rejected_not_raised():
     k = hub_kinematics_one(('a', 0, 0), (0, 0, 0, 1), (0, 0, 0), (0, 0, 0), 0.0, R0)
     assert not k.valid
+
+
+def test_readme_worked_example_geometry():
+    # README "Wiring a simulator": heading 30°, camber 2°, centre (2, 1, 0.325), 20 m/s with
+    # 2° side slip, 60 rad/s spin; the body twist as the README lists it (rounded there)
+    psi, g, beta = math.radians(30.0), math.radians(2.0), math.radians(2.0)
+    q = qmul(qaxis((0, 0, 1), psi), qaxis((1, 0, 0), g))
+    assert q == pytest.approx((0.01686, 0.00452, 0.25878, 0.96578), abs=5e-6)
+    lin = (20 * math.cos(beta), 20 * math.sin(beta) * math.cos(g),
+           -20 * math.sin(beta) * math.sin(g))                       # Rx(g)^T (Vx, Vy, 0)
+    assert lin == pytest.approx((19.9878, 0.6976, -0.0244), abs=5e-5)
+    k = hub_kinematics_one((2.0, 1.0, 0.325), q, lin, (0, 60.0, 0), 0.0, 0.344)
+    assert k.Rl == pytest.approx(0.325 / math.cos(g))
+    assert k.Rl == pytest.approx(0.325198, abs=5e-7)
+    assert k.rho == pytest.approx(0.018802, abs=5e-7)
+    # C = P + Rl·u, u = Rz(psi)·(0, sin g, -cos g)
+    u = (-math.sin(psi) * math.sin(g), math.cos(psi) * math.sin(g), -math.cos(g))
+    assert k.contact == pytest.approx(tuple(p + k.Rl * c for p, c in
+                                            zip((2.0, 1.0, 0.325), u, strict=True)), abs=1e-12)
+    assert k.contact == pytest.approx((1.99433, 1.00983, 0.0), abs=5e-6)
+    assert (k.Vx, k.Vy, k.omega) == pytest.approx((19.9878, 0.6980, 60.0), abs=5e-5)
+    assert k.yaw_rate == pytest.approx(0.0, abs=1e-12)
+    F, M = road_wrench_one(k.axes, k.contact, (2.0, 1.0, 0.325), (221.6, -2394.2, 3948.4),
+                           (0.0, -13.58, 38.02))
+    assert F == pytest.approx((1389.0, -1962.6, 3948.4), abs=0.1)
+    assert M == pytest.approx((-592.3, -440.8, 35.5), abs=0.1)
