@@ -289,6 +289,14 @@ def test_diagnostics_follow_the_wheels(hub_tire, wait_until):
         return level('h', 'live') and level('r', 'live')
     assert wait_until(feed_live, 8.0, 0.02)
     assert feeder.status('tire_node: h').level == b'\x00'
+
+    def feed_some_bad():
+        feed_live()
+        feeder.send('h', pose, pos=(0.0, math.nan, 0.332))
+        return level('h', 'rejected')
+    assert wait_until(feed_some_bad, 8.0, 0.02)
+    assert feeder.status('tire_node: h').level == b'\x01'
+    assert level('r', 'live')
     up = Pose(z=0.6, V=8.0, Omega=8.0 / 0.335)
 
     def feed_lifted():
