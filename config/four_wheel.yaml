@@ -14,32 +14,33 @@
     input_timeout: 0.5
     max_catchup: 0.1
     output_point: contact
+    wrench_decimation: 1
     slip_decimation: 10
     road_height: 0.0                # hub input: the road plane z = road_height [m]
     fl:
       mu: 1.0                       # e.g. 0.5 for a wheel on a wet patch (mu-split)
-      frame_id: fl_contact
+      frame_id: ''                  # '' = fl_contact, or fl_wheel with wheel_center
       vertical: load
       input: road                   # road (W/twist, W/load, ...) | hub (W/odom)
       tir_file: ''                  # '' = the node's tir_file
       side: left                    # mirrored (spec 1.5) where it differs from TYRESIDE
     fr:
       mu: 1.0
-      frame_id: fr_contact
+      frame_id: ''
       vertical: load
       input: road                   # road (W/twist, W/load, ...) | hub (W/odom)
       tir_file: ''                  # '' = the node's tir_file
       side: right                   # mirrored (spec 1.5) where it differs from TYRESIDE
     rl:
       mu: 1.0
-      frame_id: rl_contact
+      frame_id: ''
       vertical: load
       input: road                   # road (W/twist, W/load, ...) | hub (W/odom)
       tir_file: ''                  # '' = the node's tir_file
       side: left                    # mirrored (spec 1.5) where it differs from TYRESIDE
     rr:
       mu: 1.0
-      frame_id: rr_contact
+      frame_id: ''
       vertical: load
       input: road                   # road (W/twist, W/load, ...) | hub (W/odom)
       tir_file: ''                  # '' = the node's tir_file
