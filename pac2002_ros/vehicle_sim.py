@@ -153,7 +153,7 @@ class DdsTires:
             for i, w in enumerate(WHEELS):
                 self._wrench_subs.append(sim.create_subscription(
                     WrenchStamped, wheel_topic(w, TOPIC_WRENCH), self._on_wrench(i),
-                    OUTPUT_QOS))
+                    OUTPUT_QOS, raw=True))
                 sim.create_subscription(Float64MultiArray, wheel_topic(w, TOPIC_SLIP),
                                         self._on_slip(i), OUTPUT_QOS)
             from rcl_interfaces.srv import SetParameters
@@ -193,11 +193,14 @@ class DdsTires:
             self._cv.notify_all()
 
     def _on_wrench(self, i: int) -> Any:
-        def cb(m: Any) -> None:
-            f, t = m.wrench.force, m.wrench.torque
-            st = m.header.stamp
+        from pac2002_ros.ros_wire import parse_wrench
+
+        def cb(data: bytes) -> None:   # raw: stamp and wrench read by ros_wire (~µs)
+            v = parse_wrench(data)
+            if v is None:
+                return
             with self._cv:
-                self._wrench[i] = (st.sec * _NS + st.nanosec, (f.x, f.y, f.z, t.x, t.y, t.z))
+                self._wrench[i] = (v[0] * _NS + v[1], tuple(v[2:8]))
                 self._cv.notify_all()
         return cb
 
