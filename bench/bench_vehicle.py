@@ -5,8 +5,8 @@
 Runs the step steer (sedan) in process and over DDS in lock-step (vehicle_sim.DdsTires: the
 tire node on its own executor thread in this process) and prints, per mode, the simulated
 time over the wall time and the CPU time of this process (user + system; the DDS run has
-one process holding both nodes, so its CPU covers simulator and tire node together), with
-the split of the in-process step: MuJoCo alone vs the tire computation.  Targets on the
+one process holding both nodes: the tire node's executor thread, the simulator node's
+executor thread and the rest are shown apart), and MuJoCo's share of a step.  Targets on the
 project's 2-core machine (issue 11): in-process >= 2x real time, DDS >= 0.5x.  Numbers mean
 something only on an otherwise idle machine.
 """
@@ -27,13 +27,33 @@ def _cpu() -> float:
     return r.ru_utime + r.ru_stime
 
 
+def _thread_cpu(tid: int) -> float:
+    """CPU time [s] of one thread of this process (Linux /proc; 0 elsewhere)."""
+    try:
+        with open(f'/proc/self/task/{tid}/stat', encoding='ascii') as f:
+            fields = f.read().rsplit(')', 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf('SC_CLK_TCK')
+    except (OSError, ValueError, IndexError):
+        return 0.0
+
+
 def _run(label: str, car, tires, dt: float, duration: float) -> None:
+    threads = getattr(tires, 'threads', {})
+    t0 = {n: _thread_cpu(tid) for n, tid in threads.items()}
     c0, w0 = _cpu(), time.perf_counter()
     r = loop.run(make_maneuver('step_steer', duration=duration), car, tires, dt, label=label)
     wall, cpu = time.perf_counter() - w0, _cpu() - c0
     print(f'{label:<22} {r.steps:6d} steps  loop {r.wall_s:7.2f} s  real-time factor '
           f'{r.real_time_factor:6.2f}  CPU {cpu:7.2f} s ({100 * cpu / wall:5.1f} % of one core)'
           f'  per step {1e6 * r.wall_s / r.steps:7.1f} µs')
+    rest = cpu
+    for n, tid in threads.items():
+        c = _thread_cpu(tid) - t0[n]
+        rest -= c
+        print(f'    thread {n:<12} CPU {c:7.2f} s ({100 * c / wall:5.1f} % of one core)')
+    if threads:
+        print(f'    {"the rest (MuJoCo, driver, publishing, DDS threads)":<40} CPU {rest:7.2f} s '
+              f'({100 * rest / wall:5.1f} %)')
 
 
 def _mujoco_only(car, dt: float, n: int) -> float:

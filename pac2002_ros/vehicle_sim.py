@@ -169,7 +169,8 @@ class DdsTires:
                 ex = (make_executor(executor, ctx) if node is self.node
                       else SingleThreadedExecutor(context=ctx))
                 ex.add_node(node)
-                th = threading.Thread(target=self._spin, args=(ex,), daemon=True)
+                th = threading.Thread(target=self._spin, args=(ex,), daemon=True,
+                                      name='tire_node' if node is self.node else 'vehicle_sim')
                 th.start()
                 self._threads.append(th)
             self._wait_matched()
@@ -178,6 +179,11 @@ class DdsTires:
             raise
 
     # -------------------------------------------------------------- executor threads
+
+    @property
+    def threads(self) -> dict[str, int]:
+        """Native thread ids of the executor threads by name ('tire_node', 'vehicle_sim')."""
+        return {th.name: th.native_id for th in self._threads if th.native_id is not None}
 
     def _spin(self, executor: Any) -> None:
         while not self._stop.is_set() and self.context.ok():
