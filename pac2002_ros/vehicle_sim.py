@@ -89,17 +89,19 @@ class DdsTires:
     domain_id : int, optional
         ROS domain (default: ROS_DOMAIN_ID).
     executor : str
-        Executor of the tire node's thread: 'single' or 'events' (node.make_executor).
+        Executor of the tire node's thread: 'events' or 'single' (node.make_executor).
+    sim_executor : str
+        Executor of the simulator node's thread (its subscriptions and parameter client).
     """
 
     label = 'dds'
 
     def __init__(self, car: Any, dt: float, model: str = 'contact_mass',
                  realtime: bool = False, timeout_s: float = 10.0,
-                 domain_id: int | None = None, executor: str = 'events') -> None:
+                 domain_id: int | None = None, executor: str = 'events',
+                 sim_executor: str = 'events') -> None:
         from nav_msgs.msg import Odometry
         import rclpy
-        from rclpy.executors import SingleThreadedExecutor
         from rclpy.parameter import Parameter
         from rosgraph_msgs.msg import Clock
 
@@ -167,7 +169,7 @@ class DdsTires:
             self._steps = 0   # lock-step rounds completed (one W/slip per wheel each)
             for node in self._nodes:   # each node on its own executor thread
                 ex = (make_executor(executor, ctx) if node is self.node
-                      else SingleThreadedExecutor(context=ctx))
+                      else make_executor(sim_executor, ctx))
                 ex.add_node(node)
                 th = threading.Thread(target=self._spin, args=(ex,), daemon=True,
                                       name='tire_node' if node is self.node else 'vehicle_sim')
