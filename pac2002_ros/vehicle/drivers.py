@@ -104,12 +104,16 @@ class PurePursuit:
         Look-ahead time [s]; look-ahead distance = max(min_lookahead, preview_s·v).
     min_lookahead : float
         [m].
+    ref_offset : float, optional
+        Distance of the steered reference point behind the CG [m] (default: the rear axle,
+        the classic pure pursuit; 0 = the CG).
     """
 
     def __init__(self, car: Vehicle, path: Path, preview_s: float = 0.7,
-                 min_lookahead: float = 4.0) -> None:
+                 min_lookahead: float = 4.0, ref_offset: float | None = None) -> None:
         self.car, self.path = car, path
         self.preview_s, self.min_lookahead = preview_s, min_lookahead
+        self.ref_offset = car.b if ref_offset is None else ref_offset
 
     def __call__(self, x: float, y: float, yaw: float, v: float) -> float:
         """Front road-wheel angle [rad] that steers the rear axle onto the path.
@@ -123,7 +127,7 @@ class PurePursuit:
         v : float
             Speed [m/s].
         """
-        b = self.car.b
+        b = self.ref_offset
         xr, yr = x - b * math.cos(yaw), y - b * math.sin(yaw)
         Ld = max(self.min_lookahead, self.preview_s * abs(v))
         p = self.path

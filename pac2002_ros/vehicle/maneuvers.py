@@ -226,7 +226,8 @@ class DoubleLaneChange(Maneuver):
         self.width = max(car.track) + 0.25
         x, y, self.lanes = dlc_course(self.width, self.run_up)
         self.path = Path(x, y)
-        self.steering = PurePursuit(car, self.path, preview_s=0.5, min_lookahead=5.0)
+        self.steering = PurePursuit(car, self.path, preview_s=0.6, min_lookahead=6.0,
+                                    ref_offset=0.0)   # steering the CG: less overshoot
         self._err = Path(x, y)
 
     def control(self, st: VehicleState) -> Controls:
