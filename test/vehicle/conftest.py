@@ -1,6 +1,1 @@
-"""Closed-loop vehicle tests: skipped without MuJoCo (pip install 'pac2002_ros[sim]')."""
-
-import pytest
-
-pytest.importorskip('mujoco')
-pytest.importorskip('yaml')
+"""Closed-loop vehicle tests: each module skips without MuJoCo / PyYAML (the sim extra)."""

@@ -10,6 +10,9 @@ import math
 import numpy as np
 import pytest
 
+pytest.importorskip('mujoco')
+pytest.importorskip('yaml')
+
 from pac2002_ros.model import evaluate
 from pac2002_ros.vehicle import loop
 from pac2002_ros.vehicle.config import WHEELS, G, load_vehicle

@@ -4,6 +4,9 @@ import csv
 
 import pytest
 
+pytest.importorskip('mujoco')
+pytest.importorskip('yaml')
+
 from pac2002_ros import vehicle_sim
 from pac2002_ros.vehicle import loop
 
