@@ -1,0 +1,44 @@
+"""The 60 s soak (bench/soak_node.py, issue 12): machine-independent contracts only."""
+
+import json
+import os
+from pathlib import Path
+import subprocess
+import sys
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(300)
+def test_soak_60s(ros_context, tmp_path):
+    out = tmp_path / 'soak.json'
+    env = dict(os.environ, ROS_DOMAIN_ID=str(ros_context.get_domain_id()),
+               ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    # the soak's own rclpy context lives in its process; this test's context only reserves
+    # the domain id
+    proc = subprocess.run([sys.executable, str(ROOT / 'bench' / 'soak_node.py'),
+                           '--seconds', '60', '--warmup', '5', '--json', str(out)],
+                          env=env, cwd=ROOT, capture_output=True, text=True, timeout=280)
+    print(proc.stdout)
+    res = json.loads(out.read_text())
+    assert res['crash'] is None, (res['crash'], res['stderr_tail'])
+    assert proc.returncode == 0, proc.stdout + proc.stderr[-3000:]
+    assert res['exit_code'] == 0
+    assert not res['traceback'], res['stderr_tail']
+    # every request answered as it must be: valid ones accepted, invalid ones rejected
+    assert res['unanswered'] <= 2
+    assert res['valid_ok'] + res['invalid_rejected'] + res['unanswered'] == (
+        res['valid_sent'] + res['invalid_sent'])
+    assert res['valid_sent'] >= 100
+    assert res['swaps'] >= 1
+    # malformed payloads rejected (logged), the node published on; stale and recovered
+    assert res['malformed_sent'] >= 50
+    assert res['unreadable_logged']
+    assert res['stale_cycles'] >= 4
+    assert res['stale_ok'] == res['stale_cycles']
+    # no leak: RSS flat once warm (the first samples include lazy imports and caches)
+    late = [m for t, m in res['rss'] if t >= 20.0]
+    assert max(late) - late[0] <= 3.0, res['rss']
