@@ -106,7 +106,7 @@ def main(argv: list[str] | None = None) -> int:
     worst = []
     for asked, done in changes:
         sel = np.diff(t[(t >= asked) & (t <= done + 0.1)])
-        worst.append(sel.max() / h if sel.size else float('nan'))
+        worst.append(sel.max() / h if sel.size else 0.0)   # no callback in between: none late
         print(f'  tir_file change: model in after {(done - asked) * 1e3:7.1f} ms, longest '
               f'callback interval meanwhile {worst[-1]:.2f} periods')
     print(f'longest interval during a live tir_file change: median {np.median(worst):.2f}, '
@@ -121,6 +121,16 @@ def main(argv: list[str] | None = None) -> int:
         costs.append((time.perf_counter() - s) / h)
     print(f'the same change on the executor thread: read + build {np.median(costs):.1f} '
           f'periods (median of 3)')
+    # a light change (scaling.*, W.mu) is applied on the executor thread: its whole cost
+    for name, values in (('scaling.LMUY', (0.8, 0.9)), ('fl.mu', (0.5, 0.7)),
+                         ('scaling.LKY', (1.1, 0.9))):
+        cost = []
+        for k in range(20):
+            s = time.perf_counter()
+            node.set_parameters([Parameter(name, value=values[k % 2])])
+            cost.append((time.perf_counter() - s) * 1e3)
+        print(f'live {name} change on the executor thread (whole set_parameters): median '
+              f'{np.median(cost):.2f} ms, max {np.max(cost):.2f} ms')
     ex.shutdown()
     node.destroy_node()
     rclpy.try_shutdown()

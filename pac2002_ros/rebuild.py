@@ -44,7 +44,7 @@ class Builder:
         Pause the cyclic garbage collector while a build runs.
     """
 
-    def __init__(self, name: str = 'pac2002-builder', switch_interval_s: float = 2e-4,
+    def __init__(self, name: str = 'pac2002-builder', switch_interval_s: float = 1e-4,
                  pause_gc: bool = True) -> None:
         self._name = name
         self._switch = switch_interval_s
