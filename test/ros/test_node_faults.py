@@ -53,6 +53,7 @@ def stop(proc, sig=signal.SIGINT, timeout_s=20.0) -> str:
 
 
 @pytest.mark.slow
+@pytest.mark.timeout(400)
 def test_signals_at_random_moments_of_the_step_loop(ros_context, make_probe, wait_until):
     """No traceback on SIGINT/SIGTERM wherever the fed 4-wheel 1 kHz loop is (issue 13)."""
     probe = make_probe(list(WHEELS))
@@ -73,6 +74,7 @@ def test_signals_at_random_moments_of_the_step_loop(ros_context, make_probe, wai
             assert bad not in err, err[-3000:]
 
 
+@pytest.mark.timeout(200)
 def test_hostile_payloads_from_another_process_node_keeps_publishing(ros_context, make_probe,
                                                                      wait_until):
     from rclpy.serialization import serialize_message
@@ -120,6 +122,7 @@ def first_wrench_s(ros_context, probe, wait_until) -> tuple[subprocess.Popen, fl
     return proc, dt
 
 
+@pytest.mark.timeout(300)
 def test_sigkill_then_restart_publishes_promptly(ros_context, make_probe, wait_until):
     """A node killed with SIGKILL and started again publishes within 3 s of its start (or,
     on a machine slower than that, no later than a fresh start took in the same run)."""
