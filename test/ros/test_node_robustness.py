@@ -53,7 +53,7 @@ def send_hostile(probe, wheels, pace_s: float = 0.005) -> int:
 
 def test_malformed_payloads_on_every_input_topic(make_tire, wait_until):
     node, probe = make_tire(wheels=('fl', 'fr'), transient_model='steady_state', rate_hz=200.0,
-                            fr__vertical='deflection')
+                            fr__vertical='deflection', input_timeout=0.0)   # no feed meanwhile
     probe.fresh(node, 'fl', **FEED)
     probe.fresh(node, 'fr', Vx=12.0, omega=40.0, rho=0.01)
     good = {k: list(v) for k, v in node._inputs.__dict__.items() if isinstance(v, list)}
