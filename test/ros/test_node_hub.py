@@ -375,3 +375,16 @@ def test_unreadable_odom_is_rejected_not_fatal(hub_tire, wait_until):
     pose = Pose(z=0.332, V=8.0, Omega=8.0 / 0.335)
     got = settled(node, probe, wait_until, {'w': lambda: feeder.send('w', pose)})['w']
     assert got[2] > 500.0
+
+
+def test_unreadable_wheel_tire_file_is_reverted(hub_tire, wait_until, tmp_path):
+    node, probe, _ = hub_tire(('fl', 'fr'), transient_model='steady_state', rate_hz=200.0)
+    bad = tmp_path / 'broken.tir'
+    bad.write_text("[MODEL]\nPROPERTY_FILE_FORMAT = 'PAC2002'\n[DIMENSION]\nUNLOADED_RADIUS = x\n")
+    cfg, model = node.config, node.model
+    res = probe.set_params(fr__tir_file=str(bad))
+    assert res[0].successful, res[0].reason          # the file exists: read off-thread
+    assert wait_until(lambda: not node.rebuilding, 10.0)
+    assert wait_until(lambda: node.get_parameter('fr.tir_file').value == '', 5.0)
+    assert node.config.wheel_tires == cfg.wheel_tires
+    assert node.model is model
