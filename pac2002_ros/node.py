@@ -179,7 +179,7 @@ class TireNode(Node):
         self._throttle = Throttle(WARN_PERIOD_S)
         self._pending: tuple[list[Any], NodeConfig | None, dict[str, Any]] | None = None
         self._base: NodeConfig | None = None   # the config the unbuilt batches apply to
-        self._batches: list[_Batch] = []       # accepted since _base, replayed by the build
+        self._batches: list[_Batch] = []       # accepted since _base, not in a model yet
         self._reverting = False
         self._wrench_pubs = []
         self._slip_pubs = []
@@ -323,7 +323,8 @@ class TireNode(Node):
                 if not self._batches:
                     self._base = self._cfg
                 self._batches.append(_Batch(parameters, True, old))
-                self._submit()
+                if not self._builder.busy:   # else: chained when the running build ends
+                    self._submit()
             else:
                 if self._batches:   # replayed on the model being built, too
                     self._batches.append(_Batch(parameters, False, old))
@@ -333,14 +334,21 @@ class TireNode(Node):
             self._failed('parameter commit', err)
 
     def _submit(self) -> None:
-        """Build the config and model of every unbuilt batch on the builder thread."""
-        base, batches = self._base, [b.parameters for b in self._batches]
+        """Build the config and model of the unbuilt batches on the builder thread.
+
+        One build at a time, never superseded: batches accepted while it runs wait for it
+        (light ones are replayed on its result, heavy ones start the next build from it), so
+        every build is used and the work per build stays bounded.
+        """
+        base, running = self._base, self._cfg
+        batches = [b.parameters for b in self._batches]
 
         def build() -> tuple[NodeConfig, Any, int]:
             cfg = base
             for parameters in batches:   # reads .tir files
                 cfg = ros_params.apply(cfg, parameters)
-            model = self._build_model(cfg) if ros_params.needs_new_model(base, cfg) else None
+            model = self._build_model(cfg) if ros_params.needs_new_model(running, cfg) \
+                else None
             return cfg, model, len(batches)
 
         self._builder.submit(len(batches), build)
@@ -350,13 +358,24 @@ class TireNode(Node):
         done = self._builder.take()
         if done is None or not self._batches:
             return
-        batches, self._batches, self._base = self._batches, [], None
+        n = done.tag
+        used, rest = self._batches[:n], self._batches[n:]
         if done.error is not None:
-            self._build_failed(done.error, batches)
+            self._build_failed(done.error, used, rest)
+            if any(b.heavy for b in rest):   # the next model change, from the one in use
+                self._base, self._batches = self._cfg, rest
+                self._submit()
+            else:   # light ones only: already applied to the config in use
+                self._base, self._batches = None, []
             return
-        built, model, n = done.result
+        built, model, _ = done.result
+        if any(b.heavy for b in rest):   # a newer model change came meanwhile: chain on
+            self._base, self._batches = built, rest
+            self._submit()
+            return
+        self._base, self._batches = None, []
         cand = built
-        for b in batches[n:]:   # accepted while the build ran (light ones only)
+        for b in rest:   # light changes accepted while the build ran
             try:
                 cand = ros_params.apply(cand, b.parameters)
             except Pac2002Error as err:
@@ -364,21 +383,27 @@ class TireNode(Node):
                                           f'rebuild does not apply to the new model: {err}')
         self._commit(cand, model, built)
 
-    def _build_failed(self, err: BaseException, batches: list[_Batch]) -> None:
-        """Log a failed build and set its parameters back to the values in use."""
+    def _build_failed(self, err: BaseException, used: list[_Batch], rest: list[_Batch]
+                      ) -> None:
+        """Log a failed build and set its parameters back to the values in use.
+
+        Names that a later batch (still to be built, or already applied) sets are left alone.
+        """
         revert: dict[str, Any] = {}
-        for b in reversed(batches):
+        for b in reversed(used):
             if b.heavy:
                 revert.update(b.old)
-        for b in batches:
-            if not b.heavy:
-                for p in b.parameters:
-                    revert.pop(p.name, None)
+        later = [b for b in used if not b.heavy] + rest
+        for b in later:
+            for p in b.parameters:
+                revert.pop(p.name, None)
         why = str(err) if isinstance(err, Pac2002Error) else f'{type(err).__name__}: {err}'
         self.get_logger().error(
             f'parameter change not applied: {why}; model {self._cfg.transient_model} on '
             f'{self._cfg.tir_path} kept; reverted: ' + ', '.join(
                 f'{k}={v!r}' for k, v in revert.items()))
+        if not revert:
+            return
         self._reverting = True
         try:
             self.set_parameters([Parameter(k, value=v) for k, v in revert.items()])

@@ -10,8 +10,8 @@ takes the result with :meth:`Builder.take`, then swaps the model in whole.
 While a build runs, the interpreter's thread switch interval is lowered (CPython hands the GIL
 to a waiting thread only after ``sys.getswitchinterval()``, 5 ms by default), so the stepping
 thread waits at most about ``switch_interval_s`` for the GIL between two bytecodes of the
-build, and the cyclic garbage collector is paused (a full collection of a build's many
-short-lived objects held the GIL for 10-20 ms here); both are restored when the build ends.
+build; it is restored when the build ends. ``pause_gc`` also pauses the cyclic garbage
+collector during a build (off by default: a stream of builds would leave it off for long).
 """
 
 from collections.abc import Callable
@@ -41,11 +41,11 @@ class Builder:
     switch_interval_s : float
         ``sys.setswitchinterval`` while a build runs [s] (0 leaves it alone).
     pause_gc : bool
-        Pause the cyclic garbage collector while a build runs.
+        Pause the cyclic garbage collector while a build runs (default False).
     """
 
     def __init__(self, name: str = 'pac2002-builder', switch_interval_s: float = 1e-4,
-                 pause_gc: bool = True) -> None:
+                 pause_gc: bool = False) -> None:
         self._name = name
         self._switch = switch_interval_s
         self._pause_gc = pause_gc

@@ -235,7 +235,7 @@ def test_builder_newest_request_wins_and_errors_are_reported():
 def test_builder_restores_switch_interval_and_collector():
     before = sys.getswitchinterval()
     seen = []
-    b = Builder(switch_interval_s=1e-4)
+    b = Builder(switch_interval_s=1e-4, pause_gc=True)
     try:
         b.submit(0, lambda: seen.append((sys.getswitchinterval(), gc.isenabled())))
         wait(lambda: b.ready)

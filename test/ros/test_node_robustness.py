@@ -248,3 +248,34 @@ def test_two_nodes_with_the_same_name(spinner, ros_context, make_probe, wait_unt
     assert probe.set_params(scaling__LMUY=0.6)[0].successful
     assert wait_until(lambda: a.config.scaling['LMUY'] == 0.6
                       and b.config.scaling['LMUY'] == 0.6, 5.0)
+
+
+def test_model_changes_during_a_build_chain_on_it(make_tire, wait_until, model_factory):
+    """A model change accepted while another builds waits for it, then builds on its result:
+    every build is used (none superseded, so a stream of changes cannot starve the swap)."""
+    from pathlib import Path
+
+    release = threading.Event()
+    calls = []
+
+    def slow_factory(*args, **kwargs):
+        calls.append(args[0])
+        release.wait(10.0)
+        return model_factory(*args, **kwargs)
+
+    node, probe = make_tire(wheels=('fl',), transient_model='steady_state', rate_hz=200.0)
+    node._factory = slow_factory
+    other = Path(__file__).resolve().parents[1] / 'data' / 'tir' / 'MagicFormula52_Parameters.tir'
+    assert probe.set_params(transient_model='stretched_string')[0].successful
+    assert wait_until(lambda: len(calls) == 1, 5.0)
+    assert probe.set_params(tir_file=str(other))[0].successful
+    assert probe.set_params(scaling__LMUY=0.8)[0].successful
+    time.sleep(0.1)
+    assert len(calls) == 1                  # the second waits for the first
+    release.set()
+    assert wait_until(lambda: not node.rebuilding, 10.0)
+    assert calls == ['stretched_string', 'stretched_string']
+    cfg = node.config
+    assert (cfg.transient_model, cfg.tir_path, cfg.scaling['LMUY']) == (
+        'stretched_string', str(other), 0.8)
+    assert node.model.params[0].LMUY == 0.8
