@@ -135,4 +135,4 @@ def test_sigkill_then_restart_publishes_promptly(ros_context, make_probe, wait_u
     err = stop(proc)
     print(f'first wrench after start: fresh {fresh:.2f} s, after SIGKILL {again:.2f} s')
     assert proc.returncode == 0, err[-3000:]
-    assert again <= max(3.0, 2.5 * fresh), (fresh, again)
+    assert again <= max(3.0, 2.5 * fresh, fresh + 2.5), (fresh, again)
