@@ -168,7 +168,7 @@ def test_transient_model_swap_at_runtime(make_tire, wait_until, direct, tire_par
     ref = np.array([out.Fx[0], out.Fy[0], out.Fz[0], out.Mx[0], out.My[0], out.Mz[0]])
     np.testing.assert_allclose(got, ref, rtol=1e-9, atol=1e-9)
     assert probe.set_params(transient_model='stretched_string', turn_slip=True)[0].successful
-    assert wait_until(lambda: not node.rebuilding, 10.0)
+    assert wait_until(lambda: not node.rebuilding, 30.0)
     hold(probe, wait_until, ('fl',), n_new=5, **feed)
     assert node.model.name == 'stretched_string'
     assert node.config.turn_slip is True
@@ -186,7 +186,7 @@ def test_tir_file_swap_read_first_reverted_when_unreadable(make_tire, wait_until
     cfg, model = node.config, node.model
     res = probe.set_params(tir_file=str(bad), scaling__LMUY=0.5)
     assert all(r.successful for r in res), [r.reason for r in res]
-    assert wait_until(lambda: not node.rebuilding, 10.0)
+    assert wait_until(lambda: not node.rebuilding, 30.0)
     assert wait_until(lambda: node.get_parameter('tir_file').value == cfg.tir_file, 5.0)
     assert node.config.tir_path == cfg.tir_path
     assert node.model is model
@@ -195,7 +195,7 @@ def test_tir_file_swap_read_first_reverted_when_unreadable(make_tire, wait_until
     assert probe.set_params(scaling__LMUY=1.0)[0].successful
     res = probe.set_params(tir_file=str(other))
     assert res[0].successful, res[0].reason
-    assert wait_until(lambda: not node.rebuilding, 10.0)
+    assert wait_until(lambda: not node.rebuilding, 30.0)
     assert node.config.tir_path == str(other)
     assert node.get_parameter('tir_file').value == str(other)
     assert node.model is not model

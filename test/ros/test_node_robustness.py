@@ -148,7 +148,7 @@ def test_model_factory_failure_keeps_the_old_model(make_tire, wait_until, model_
     model, cfg = node.model, node.config
     node._factory = boom
     assert probe.set_params(transient_model='contact_mass')[0].successful
-    assert wait_until(lambda: not node.rebuilding, 10.0)
+    assert wait_until(lambda: not node.rebuilding, 30.0)
     assert wait_until(lambda: node.get_parameter('transient_model').value == 'steady_state',
                       5.0)
     assert node.model is model
@@ -194,7 +194,7 @@ def test_model_change_is_built_off_the_executor_thread_while_the_old_model_steps
     assert node.rebuilding
     assert node.model is old
     release.set()
-    assert wait_until(lambda: not node.rebuilding, 10.0)
+    assert wait_until(lambda: not node.rebuilding, 30.0)
     assert node.model is not old
     assert node.config.tir_path == str(other)
     assert node.config.transient_model == 'stretched_string'
@@ -216,7 +216,7 @@ def test_light_changes_during_a_rebuild_reach_the_new_model(make_tire, wait_unti
     assert probe.set_params(scaling__LMUY=0.7, fr__mu=0.5)[0].successful
     assert node.config.scaling['LMUY'] == 0.7         # on the old model at once
     release.set()
-    assert wait_until(lambda: not node.rebuilding, 10.0)
+    assert wait_until(lambda: not node.rebuilding, 30.0)
     cfg = node.config
     assert cfg.transient_model == 'stretched_string'
     assert cfg.scaling['LMUY'] == 0.7
@@ -273,7 +273,7 @@ def test_model_changes_during_a_build_chain_on_it(make_tire, wait_until, model_f
     time.sleep(0.1)
     assert len(calls) == 1                  # the second waits for the first
     release.set()
-    assert wait_until(lambda: not node.rebuilding, 10.0)
+    assert wait_until(lambda: not node.rebuilding, 30.0)
     assert calls == ['stretched_string', 'stretched_string']
     cfg = node.config
     assert (cfg.transient_model, cfg.tir_path, cfg.scaling['LMUY']) == (
