@@ -52,6 +52,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument('--rate-hz', type=float, default=1000.0)
     p.add_argument('--feed-hz', type=float, default=100.0)
     p.add_argument('--model', default='contact_mass')
+    p.add_argument('--executor', default='events', choices=('events', 'single'))
     p.add_argument('--no-swaps', action='store_true', help='no tir_file/transient_model swaps')
     p.add_argument('--seed', type=int, default=1)
     p.add_argument('--json', default=None, help='write the results here')
@@ -123,7 +124,8 @@ def run(args: argparse.Namespace) -> dict:
     duration = args.seconds if args.seconds is not None else 60.0 * args.minutes
     rng = random.Random(args.seed)
     env = _env()
-    cmd = [sys.executable, '-m', 'pac2002_ros.node', '--ros-args', '--log-level', 'warn',
+    cmd = [sys.executable, '-m', 'pac2002_ros.node', '--executor', args.executor,
+           '--ros-args', '--log-level', 'warn',
            '-p', f'wheels:=[{",".join(WHEELS)}]', '-p', f'rate_hz:={args.rate_hz}',
            '-p', f'transient_model:={args.model}', '-p', f'input_timeout:={TIMEOUT_S}']
     child = subprocess.Popen(cmd, env=env, cwd=ROOT, stderr=subprocess.PIPE, text=True)
