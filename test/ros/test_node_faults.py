@@ -33,10 +33,14 @@ def start(ros_context, *extra) -> subprocess.Popen:
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
-def fed(probe, w='fl') -> bool:
+def fed(probe, w='fl', after_ns: int = 0) -> bool:
+    """Feed every wheel; True once a wrench of `w` stamped after `after_ns` carries the load.
+
+    `after_ns` (wall clock) keeps wrenches of an earlier process still in flight out.
+    """
     for x in WHEELS:
         probe.feed(x, **FEED)
-    last = probe.last(w)
+    last = probe.after(w, after_ns)
     return last is not None and last[2] == FEED['Fz']
 
 
@@ -59,10 +63,11 @@ def test_signals_at_random_moments_of_the_step_loop(ros_context, make_probe, wai
     probe = make_probe(list(WHEELS))
     rng = random.Random(12)
     for sig in (signal.SIGINT, signal.SIGINT, signal.SIGTERM, signal.SIGINT, signal.SIGTERM):
+        t_start = time.time_ns()
         proc = start(ros_context)
         try:
-            probe.clear()
-            assert wait_until(lambda: fed(probe), 30.0, interval_s=0.01), 'no wrench'
+            assert wait_until(lambda t=t_start: fed(probe, after_ns=t), 30.0, interval_s=0.01), \
+                'no wrench'
             end = time.monotonic() + rng.uniform(0.0, 0.6)
             while time.monotonic() < end:   # fed at 100 Hz up to the signal
                 fed(probe)
@@ -111,10 +116,10 @@ def test_hostile_payloads_from_another_process_node_keeps_publishing(ros_context
 
 def first_wrench_s(ros_context, probe, wait_until) -> tuple[subprocess.Popen, float]:
     """Start a node process; return it and the time to its first fed wrench [s]."""
-    probe.clear()
+    t_start = time.time_ns()
     t0 = time.monotonic()
     proc = start(ros_context)
-    ok = wait_until(lambda: fed(probe), 60.0, interval_s=0.005)
+    ok = wait_until(lambda: fed(probe, after_ns=t_start), 60.0, interval_s=0.005)
     dt = time.monotonic() - t0
     if not ok:
         stop(proc)
