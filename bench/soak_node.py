@@ -24,6 +24,7 @@ Not collected by pytest. Example: ``python bench/soak_node.py --minutes 30``.
 """
 
 import argparse
+from array import array
 import json
 import math
 import os
@@ -138,15 +139,18 @@ def run(args: argparse.Namespace) -> dict:
     pubs = {w: (node.create_publisher(ros_io.TwistStamped, f'{w}/twist', 10),
                 node.create_publisher(ros_io.Float64, f'{w}/load', 10),
                 node.create_publisher(ros_io.Float64, f'{w}/camber', 10)) for w in WHEELS}
-    arrivals: dict[str, list[float]] = {w: [] for w in ('fl', 'rr')}
-    rr_fz: list[tuple[float, float]] = []
+    # plain double arrays (not lists of floats/tuples): millions of entries in a long soak
+    # must not slow this process down with garbage-collector passes
+    arrivals = {w: array('d') for w in ('fl', 'rr')}
+    rr_fz = array('d')      # Fz of the rr wrenches, in arrival order (times: arrivals['rr'])
+    clock = time.monotonic
 
     def on_wrench(w):
         def cb(data: bytes) -> None:
-            arrivals[w].append(time.monotonic())
+            arrivals[w].append(clock())
             if w == 'rr':
                 v = ros_wire.parse_wrench(data)
-                rr_fz.append((time.monotonic(), v[4] if v else math.nan))
+                rr_fz.append(v[4] if v else math.nan)
         return cb
     for w in arrivals:
         node.create_subscription(ros_io.WrenchStamped, f'{w}/wrench', on_wrench(w),
@@ -166,6 +170,7 @@ def run(args: argparse.Namespace) -> dict:
         while time.monotonic() < end:
             ex.spin_once(timeout_sec=max(0.0, min(0.005, end - time.monotonic())))
 
+    t0 = time.monotonic()
     try:
         t_start = time.monotonic()
         while not arrivals['fl']:   # the child's start (model build, discovery)
@@ -260,14 +265,18 @@ def run(args: argparse.Namespace) -> dict:
         res['stderr_tail'] = err_text[-2000:]
         node.destroy_node()
         rclpy.try_shutdown()
-    _summarise(res, arrivals, rr_fz, swap_times, t0 + args.warmup, args)
+    n = min(len(arrivals['rr']), len(rr_fz))
+    rr = np.column_stack([np.frombuffer(arrivals['rr'], dtype=float)[:n],
+                          np.frombuffer(rr_fz, dtype=float)[:n]])
+    _summarise(res, arrivals, rr, swap_times, t0 + args.warmup, args)
     return res
 
 
-def _summarise(res: dict, arrivals: dict, rr_fz: list, swap_times: list, t_meas: float,
+def _summarise(res: dict, arrivals: dict, rr_fz: np.ndarray, swap_times: list, t_meas: float,
                args: argparse.Namespace) -> None:
     """Derive rates, periods, stale checks and the RSS slope (into `res`)."""
-    a = np.array([t for t in arrivals['fl'] if t >= t_meas])
+    a = np.frombuffer(arrivals['fl'], dtype=float)
+    a = a[a >= t_meas]
     if a.size > 2:
         span = a[-1] - a[0]
         res['rate'] = (a.size - 1) / span / args.rate_hz
@@ -281,7 +290,7 @@ def _summarise(res: dict, arrivals: dict, rr_fz: list, swap_times: list, t_meas:
                   for s in swap_times if s >= t_meas]
         res['swap_stall_ms'] = {'n': len(stalls), 'max': max(stalls, default=0.0),
                                 'median': float(np.median(stalls)) if stalls else 0.0}
-    fz = np.array(rr_fz) if rr_fz else np.zeros((0, 2))
+    fz = rr_fz
     for start, end in res.pop('stale_windows', []):
         during = fz[(fz[:, 0] > start + 2 * TIMEOUT_S) & (fz[:, 0] < end), 1]
         after = fz[(fz[:, 0] > end + 0.5) & (fz[:, 0] < end + 2.0), 1]
