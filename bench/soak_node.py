@@ -55,6 +55,7 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument('--model', default='contact_mass')
     p.add_argument('--executor', default='events', choices=('events', 'single'))
     p.add_argument('--no-swaps', action='store_true', help='no tir_file/transient_model swaps')
+    p.add_argument('--no-malformed', action='store_true', help='no malformed payloads')
     p.add_argument('--seed', type=int, default=1)
     p.add_argument('--json', default=None, help='write the results here')
     return p
@@ -222,7 +223,7 @@ def run(args: argparse.Namespace) -> dict:
                 futures.append((client.call_async(req), False, now))
                 res['invalid_sent'] += 1
             if now >= nxt['bad']:
-                nxt['bad'] += 1.0
+                nxt['bad'] += 1.0 if not args.no_malformed else math.inf
                 topic, data = _malformed(rng, valid_twist)
                 w = rng.choice(WHEELS)
                 pubs[w][('twist', 'load', 'camber').index(topic)].publish(data)
