@@ -373,7 +373,6 @@ class TireNode(Node):
             self._base, self._batches = built, rest
             self._submit()
             return
-        self._base, self._batches = None, []
         cand = built
         for b in rest:   # light changes accepted while the build ran
             try:
@@ -381,7 +380,10 @@ class TireNode(Node):
             except Pac2002Error as err:
                 self.get_logger().warning(f'a parameter change accepted during the model '
                                           f'rebuild does not apply to the new model: {err}')
-        self._commit(cand, model, built)
+        try:
+            self._commit(cand, model, built)
+        finally:   # last: whoever sees `rebuilding` end also sees the new config
+            self._base, self._batches = None, []
 
     def _build_failed(self, err: BaseException, used: list[_Batch], rest: list[_Batch]
                       ) -> None:
