@@ -10,7 +10,7 @@ the model runs the steps of the returned :class:`Tick`, publishes the ones it na
 * the first tick anchors the grid one period before the clock (one step);
 * a gap longer than ``max_catchup`` (pause, time jump) is clamped: only the last
   ``max_catchup`` is integrated and only its last step is published; the steps not integrated
-  are counted as ``skipped``;
+  are counted as ``skipped`` (whole periods: the grid is kept);
 * the clock going back by more than a period (simulation restart) re-anchors the grid at the
   clock and asks for a state reset; no step then;
 * of the integrated steps, every ``wrench_decimation``-th of the step count is published
@@ -132,7 +132,8 @@ class StepClock:
             st = self.stats
             st['clamped'] += 1
             st['skipped'] += n - n_max
-            return Tick(n_max, now_ns - n_max * h, range(n_max, n_max + 1), first, lag, 0,
+            # the skipped steps are whole periods: the grid (and the stamps) stay where they were
+            return Tick(n_max, t + (n - n_max) * h, range(n_max, n_max + 1), first, lag, 0,
                         n - n_max)
         dec = self._dec
         if dec == 1:

@@ -74,6 +74,16 @@ def test_clamped_gap_integrates_max_catchup_and_publishes_its_last_step():
         1, 95, 4, T + 100 * H)
 
 
+def test_clamped_gap_off_the_grid_keeps_the_grid():
+    c = StepClock(H, 5 * H)
+    run(c, T)
+    tick = c.tick(T + 100 * H + H // 3)       # a pause that ends between two grid points
+    assert (tick.n, tick.skipped) == (5, 95)
+    assert tick.t0_ns == T + 95 * H           # whole periods skipped, not re-anchored
+    c.commit(tick)
+    assert c.t_model_ns == T + 100 * H
+
+
 def test_jump_back_re_anchors_without_a_step():
     c = StepClock(H, 100 * H)
     run(c, T)
@@ -122,10 +132,10 @@ def test_step_clock_invariants(advances, dec, n_max):
     for a in advances:
         now += a
         before = c.t_model_ns
-        anchors = c.stats['clamped'] + c.stats['jumps_back']
+        anchors = c.stats['jumps_back']
         stamps = run(c, now)
         st = c.stats
-        on_grid = anchors == st['clamped'] + st['jumps_back']   # else re-anchored at the clock
+        on_grid = anchors == st['jumps_back']   # else re-anchored at the clock (clamps keep it)
         assert st['steps'] == st['published'] + st['unpublished']
         # caught up: at most half a period behind, less than one ahead (>= 1 step a tick)
         assert -H <= now - c.t_model_ns <= H // 2
