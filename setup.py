@@ -70,6 +70,8 @@ setup(
             'ros-jazzy-std-msgs==5.3.6',
             'ros-jazzy-geometry-msgs==5.3.6',
         ],
+        # Compiled (numba) per-step and batch kernels; without it the pure-Python path runs.
+        'fast': ['numba>=0.59'],
         'test': TEST_REQUIRES,
         'dev': TEST_REQUIRES,
     },

@@ -3,7 +3,7 @@
 # mode with its test and ros extras, then activates it.
 #
 # The venv is created on first use (python3 -m venv; PYTHON=... picks another interpreter).
-# `pip install -e '.[test,ros]'` runs again only when setup.py, setup.cfg, pyproject.toml or
+# `pip install -e '.[test,ros,fast]'` runs again only when setup.py, setup.cfg, pyproject.toml or
 # package.xml changed since the last install (hash kept in .venv/.pac2002-install-stamp), or
 # when the package is not installed in the venv, so a re-run costs well under a second.
 # PAC2002_VENV=/some/dir uses another venv location.
@@ -26,10 +26,10 @@ _pac_install() {
         echo "venv.sh: creating $_pac_venv" >&2
         "${PYTHON:-python3}" -m venv "$_pac_venv" || return 1
     fi
-    echo "venv.sh: pip install -e '.[test,ros]' into $_pac_venv" >&2
+    echo "venv.sh: pip install -e '.[test,ros,fast]' into $_pac_venv" >&2
     # grep drops pip's notes on this machine's missing local index folders.
     (cd "$_pac_root" && "$_pac_venv/bin/python" -m pip install --quiet --no-input \
-        -e '.[test,ros]' 2>&1 | { grep -v "^WARNING: Location 'file:" || true; }
+        -e '.[test,ros,fast]' 2>&1 | { grep -v "^WARNING: Location 'file:" || true; }
      exit "${PIPESTATUS[0]}") || return 1
     echo "$_pac_hash" >"$_pac_stamp"
 }

@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import ast
 import inspect
+import linecache
 import math
 import operator
 import textwrap
@@ -103,16 +104,30 @@ def _inline(f: ast.AST, args: list) -> ast.AST | None:
 
 
 class _Specialiser(ast.NodeTransformer):
-    """Substitute P, M and xp, inline the backend, fold constants (bottom-up)."""
+    """Substitute P, M and xp, inline the backend, fold constants (bottom-up).
 
-    def __init__(self, P, M, names: dict[str, str]) -> None:
-        self.P, self.M, self.names = P, M, names
+    With a ``layout`` (the compiled target, :mod:`kernels`), a parameter ``P.X`` becomes the
+    run-time element ``P[i]`` of a float array (``layout.index``) unless it is structural
+    (``layout.fixed``: tested by a statement that returns, folded from ``P``); a
+    parameter-only helper ``q_a(P)`` becomes its derived slots.
+    """
+
+    def __init__(self, P, M, names: dict[str, str], layout=None) -> None:
+        self.P, self.M, self.names, self.layout = P, M, names, layout
+
+    def _slot(self, i: int) -> ast.AST:
+        return ast.Subscript(ast.Name(_PARAM, ast.Load()), ast.Constant(i), ast.Load())
 
     # --- substitution -------------------------------------------------------------------
     def visit_Attribute(self, node: ast.Attribute) -> ast.AST:
         self.generic_visit(node)
         if isinstance(node.value, ast.Name) and isinstance(node.ctx, ast.Load):
             base = node.value.id
+            if base == _PARAM and self.layout is not None and node.attr not in self.layout.fixed:
+                if node.attr not in self.layout.index:
+                    raise SpecializeError(f'parameter P.{node.attr} is not in the kernel '
+                                          'parameter layout (not a float field?)')
+                return self._slot(self.layout.index[node.attr])
             if base == _PARAM and node.attr not in _KEEP:
                 v = getattr(self.P, node.attr)
                 if isinstance(v, (int, float)) and math.isfinite(v):
@@ -137,6 +152,9 @@ class _Specialiser(ast.NodeTransformer):
         if isinstance(func, (ast.Name, ast.Attribute)):
             leaf = func.id if isinstance(func, ast.Name) else func.attr
             if leaf in _PARAM_ONLY and len(node.args) == 1 and isinstance(node.args[0], ast.Name):
+                if self.layout is not None:
+                    slots = [self._slot(i) for i in self.layout.derived[leaf]]
+                    return slots[0] if len(slots) == 1 else ast.Tuple(slots, ast.Load())
                 v = getattr(extras, leaf)(self.P)
                 return ast.Constant(v if not isinstance(v, list) else tuple(v))
         self.generic_visit(node)
@@ -206,6 +224,16 @@ class _Specialiser(ast.NodeTransformer):
 
     def visit_Compare(self, node: ast.Compare) -> ast.AST:
         self.generic_visit(node)
+        if (len(node.ops) == 1 and isinstance(node.ops[0], (ast.Is, ast.IsNot))
+                and isinstance(node.left, ast.Name) and node.left.id == _XP
+                and ast.unparse(node.comparators[0]) in ('backend.PY', 'backend.NP')):
+            same = ast.unparse(node.comparators[0]) == 'backend.PY'      # plain-float target
+            return ast.Constant(same if isinstance(node.ops[0], ast.Is) else not same)
+        if (len(node.ops) == 1 and isinstance(node.ops[0], (ast.Is, ast.IsNot))
+                and isinstance(node.left, ast.Constant)
+                and isinstance(node.comparators[0], ast.Constant)):
+            same = node.left.value is node.comparators[0].value
+            return ast.Constant(same if isinstance(node.ops[0], ast.Is) else not same)
         if len(node.ops) == 1 and type(node.ops[0]) in _CMPOPS:
             a, b = _value(node.left), _value(node.comparators[0])
             if a is not None and b is not None:
@@ -275,8 +303,87 @@ def _propagate(fn: ast.FunctionDef) -> bool:
     return True
 
 
+class SpecializeError(RuntimeError):
+    """The formula source uses Python outside the generator's supported subset (a bug here)."""
+
+
+# --- the supported subset -----------------------------------------------------------------
+# The generator reads formula functions written against ``xp`` in a small subset of Python and
+# emits code in a smaller one.  Anything else fails loudly (SpecializeError) at build time,
+# never silently at run time.  Supported in formula source: assignments (single or tuple
+# targets), if/else, ``for _ in range(n)`` with break, return, expressions of + - * / **,
+# unary -/not, comparisons (< <= > >= == != is/is not None), and/or, & and | of comparisons,
+# ``xp is backend.PY``, conditional expressions,
+# calls of xp.*, math.*, abs, range, formula functions and records (NamedTuples), attribute
+# reads P.X, M.x, xp.x, module.function and record.field.  Generated kernels additionally
+# contain no records, no attribute reads except math.x (and P.X on the Python target).
+_OK_NODES = (ast.Module, ast.FunctionDef, ast.arguments, ast.arg, ast.Assign, ast.If, ast.For,
+             ast.Break, ast.Pass, ast.Return, ast.Expr, ast.Name, ast.Constant, ast.BinOp,
+             ast.UnaryOp, ast.BoolOp, ast.Compare, ast.IfExp, ast.Call, ast.Attribute,
+             ast.Subscript, ast.Tuple, ast.Load, ast.Store, ast.Add, ast.Sub, ast.Mult,
+             ast.Div, ast.Pow, ast.USub, ast.UAdd, ast.Not, ast.And, ast.Or, ast.Lt, ast.LtE,
+             ast.Gt, ast.GtE, ast.Eq, ast.NotEq, ast.BitAnd, ast.BitOr, ast.Is, ast.IsNot)
+_OUT_NODES = tuple(n for n in _OK_NODES if n not in (ast.Is, ast.IsNot, ast.Module))
+
+
+def check_subset(tree: ast.AST, where: str, *, generated: bool = False,
+                 allowed_calls: frozenset[str] = frozenset(),
+                 allowed_names: frozenset[str] = frozenset()) -> None:
+    """Raise SpecializeError on any construct outside the supported subset.
+
+    ``generated``: check an emitted kernel (stricter: no ``is``, no None, only ``math.x``
+    attributes, calls only of ``allowed_calls`` and ``math.*``, free names only
+    ``allowed_names``).
+    """
+    ok = _OUT_NODES if generated else _OK_NODES
+    local = _locals(tree) if isinstance(tree, ast.FunctionDef) else set()
+    for n in ast.walk(tree):
+        bad = None
+        if not isinstance(n, ok):
+            bad = type(n).__name__
+        elif isinstance(n, ast.FunctionDef) and (n.args.vararg or n.args.kwarg
+                                                 or n.args.posonlyargs):
+            bad = '*args/**kwargs'
+        elif isinstance(n, ast.For) and not (
+                isinstance(n.iter, ast.Call) and isinstance(n.iter.func, ast.Name)
+                and n.iter.func.id == 'range' and isinstance(n.target, ast.Name) and not n.orelse):
+            bad = 'a for loop other than `for name in range(...)`'
+        elif isinstance(n, ast.Call) and n.keywords:
+            bad = 'keyword arguments'
+        elif isinstance(n, ast.Expr) and not (isinstance(n.value, ast.Constant)
+                                              and isinstance(n.value.value, str)):
+            bad = 'an expression statement'
+        elif generated:
+            if isinstance(n, ast.Constant) and not isinstance(n.value, (int, float, str)):
+                bad = f'constant {n.value!r}'
+            elif isinstance(n, ast.Attribute) and not (
+                    isinstance(n.value, ast.Name) and n.value.id in ('math', _PARAM)):
+                bad = f'attribute {ast.unparse(n)}'
+            elif isinstance(n, ast.Call):
+                f = n.func
+                name = (f.id if isinstance(f, ast.Name) else
+                        f'math.{f.attr}' if isinstance(f, ast.Attribute)
+                        and isinstance(f.value, ast.Name) and f.value.id == 'math' else None)
+                if name is None or not (name in allowed_calls or name.startswith('math.')):
+                    bad = f'call of {ast.unparse(f)}'
+            elif (isinstance(n, ast.Name) and isinstance(n.ctx, ast.Load)
+                  and n.id not in local and n.id not in allowed_names):
+                bad = f'free name {n.id!r}'
+            elif isinstance(n, ast.Subscript) and not (
+                    isinstance(n.value, ast.Name) and n.value.id == _PARAM
+                    and isinstance(n.slice, ast.Constant) and isinstance(n.slice.value, int)):
+                bad = f'subscript {ast.unparse(n)}'
+        if bad:
+            line = getattr(n, 'lineno', '?')
+            raise SpecializeError(f'{where}, line {line}: unsupported construct: {bad}')
+
+
 def _functions():
-    """Return the formula functions (``xp`` as a parameter) by qualified name."""
+    """Return the formula modules and their formula functions.
+
+    A formula function takes the backend ``xp``, or (outside the orchestration module
+    ``steady_state``) the parameters ``P`` first, e.g. ``extras.carcass_stiffness(P, ...)``.
+    """
     from pac2002_ros.model import steady_state
 
     mods = {'common': common, 'turn_slip': turn_slip, 'fx': fx, 'fy': fy, 'mz': mz,
@@ -286,24 +393,133 @@ def _functions():
     for mname, mod in mods.items():
         for fname, obj in vars(mod).items():
             if (isinstance(obj, FunctionType) and obj.__module__ == mod.__name__
-                    and fname not in _PARAM_ONLY and 'xp' in inspect.signature(obj).parameters):
+                    and fname not in _PARAM_ONLY
+                    and ('xp' in (sig := list(inspect.signature(obj).parameters))
+                         or (sig[:1] == [_PARAM] and mname != 'steady_state'))):
                 out[f'{mname}.{fname}'] = obj
     return mods, out
 
 
-def _build(P, M, pick: tuple[int, ...] | None = None, root: str = 'steady_state._solve'):
-    """Compile the specialised formula function ``root`` for tyre ``P`` and mode ``M``.
+def _reads_scaling(fn: FunctionType) -> list[str]:
+    """Scaling factors (live ROS parameters) a function reads as ``P.X``."""
+    tree = ast.parse(textwrap.dedent(inspect.getsource(fn)))
+    return sorted({n.attr for n in ast.walk(tree) if isinstance(n, ast.Attribute)
+                   and isinstance(n.value, ast.Name) and n.value.id == _PARAM
+                   and n.attr in _KEEP})
 
-    ``root`` is a qualified name of a formula function (``steady_state._solve`` by default,
-    or e.g. ``common.rolling_radius``, ``kinematics.wheel_slips``).  With ``pick`` (output
-    indices), the kernel returns only those outputs, in that order, and the computations
-    nothing picked needs are removed (dead assignments).
+
+def _check_param_only() -> None:
+    """Refuse a helper folded at build time (``_PARAM_ONLY``) that reads a live scaling factor."""
+    for name in _PARAM_ONLY:
+        read = _reads_scaling(getattr(extras, name))
+        if read:
+            raise SpecializeError(f'extras.{name} is evaluated when a kernel is built but reads '
+                                  f'the live scaling factor(s) {", ".join(read)}; remove it '
+                                  'from _PARAM_ONLY or stop reading them')
+
+
+def _namespace(mods) -> tuple[dict, frozenset[str]]:
+    """Return the merged globals of the formula modules and the names defined twice differently.
+
+    The generated code runs in one namespace; a name bound to different objects in two
+    modules (``TINY = 1e-12`` here, ``TINY = 1e-9`` there) would silently take one value, so
+    such names are returned as ambiguous and a kernel that reads one is refused.
     """
+    namespace: dict = {}
+    ambiguous: set[str] = set()
+    for mod in mods.values():
+        for k, v in vars(mod).items():
+            if k.startswith('__'):
+                continue
+            if k in namespace and namespace[k] is not v and not (
+                    isinstance(v, float) and namespace[k] == v):
+                ambiguous.add(k)
+            namespace[k] = v
+    return namespace, frozenset(ambiguous)
+
+
+class _Bind(ast.NodeTransformer):
+    """Bind arguments of the root to constants (``None``, ``False``) or mark them given."""
+
+    def __init__(self, consts: dict, given: frozenset[str]) -> None:
+        self.consts, self.given = consts, given
+
+    def visit_Compare(self, node: ast.Compare) -> ast.AST:
+        self.generic_visit(node)
+        if (len(node.ops) == 1 and isinstance(node.ops[0], (ast.Is, ast.IsNot))
+                and isinstance(node.left, ast.Name) and node.left.id in self.given
+                and isinstance(node.comparators[0], ast.Constant)
+                and node.comparators[0].value is None):
+            return ast.Constant(isinstance(node.ops[0], ast.IsNot))
+        return node
+
+    def visit_Name(self, node: ast.Name) -> ast.AST:
+        if isinstance(node.ctx, ast.Load) and node.id in self.consts:
+            return ast.Constant(self.consts[node.id])
+        return node
+
+
+def _fold_none(body: list, given: frozenset[str] = frozenset()) -> list:
+    """Fold ``x is None`` / ``x is not None`` where ``x`` is known at top level.
+
+    A name last bound at top level to ``None`` is None; to any other expression (after
+    binding, a kernel has no other source of None), not None.  Names stored in nested blocks
+    are unknown after the block.  Only tests evaluated before any nested store are folded.
+    ``given``: arguments known not to be None.
+    """
+    known: dict[str, bool] = dict.fromkeys(given, False)
+
+    def fold(expr: ast.AST) -> ast.AST:
+        class _F(ast.NodeTransformer):
+            def visit_Compare(self, node):
+                self.generic_visit(node)
+                if (len(node.ops) == 1 and isinstance(node.ops[0], (ast.Is, ast.IsNot))
+                        and isinstance(node.left, ast.Name) and node.left.id in known
+                        and isinstance(node.comparators[0], ast.Constant)
+                        and node.comparators[0].value is None):
+                    is_none = known[node.left.id]
+                    return ast.Constant(is_none if isinstance(node.ops[0], ast.Is)
+                                        else not is_none)
+                return node
+        return _F().visit(expr)
+
+    for st in body:
+        if isinstance(st, ast.Assign):
+            st.value = fold(st.value)
+            if len(st.targets) == 1 and isinstance(st.targets[0], ast.Name):
+                v = st.value
+                name = st.targets[0].id
+                if isinstance(v, ast.Constant):
+                    known[name] = v.value is None
+                elif isinstance(v, ast.Name):
+                    if v.id in known:
+                        known[name] = known[v.id]
+                    else:
+                        known.pop(name, None)
+                else:
+                    known[name] = False
+                continue
+        elif isinstance(st, ast.If):
+            st.test = fold(st.test)
+        for n in ast.walk(st):
+            if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Store):
+                known.pop(n.id, None)
+    return body
+
+
+def _generate(P, M, pick: tuple[int, ...] | None, root: str, layout=None,
+              bind: dict | None = None):
+    """Specialised, fused AST of formula function ``root`` and the namespace it runs in.
+
+    ``layout``: parameters as a run-time array (compiled target, see ``_Specialiser``).
+    ``bind``: root arguments bound to constants (``{'phi': None, 'vector': False}``) or, with
+    the value ``GIVEN``, known not to be None.
+    Returns ``(module, namespace, ambiguous, root_name)``.
+    """
+    _check_param_only()
     mods, funcs = _functions()
     spec = {q: '_s_' + q.replace('.', '_') for q in funcs}
-    namespace: dict = {}
-    for mod in mods.values():
-        namespace.update({k: v for k, v in vars(mod).items() if not k.startswith('__')})
+    namespace, ambiguous = _namespace(mods)
     namespace.update({f'_xp_{k}': v for k, v in vars(backend.PY).items()})
     namespace['math'] = math
     body = []
@@ -317,6 +533,7 @@ def _build(P, M, pick: tuple[int, ...] | None = None, root: str = 'steady_state.
                     names[alias] = spec[q]
         tree = ast.parse(textwrap.dedent(inspect.getsource(fn)))
         fdef = tree.body[0]
+        check_subset(fdef, f'{inspect.getsourcefile(fn)}: {qual}')
         for local in _locals(fdef):
             names.pop(local, None)
         fdef.name = spec[qual]
@@ -324,18 +541,59 @@ def _build(P, M, pick: tuple[int, ...] | None = None, root: str = 'steady_state.
         fdef.returns = None
         for a in fdef.args.args + fdef.args.kwonlyargs:
             a.annotation = None
-        _Specialiser(P, M, names).visit(fdef)
+        if qual == root and bind:
+            consts = {k: v for k, v in bind.items() if v is not GIVEN}
+            _Bind(consts, frozenset(k for k, v in bind.items() if v is GIVEN)).visit(fdef)
+        _Specialiser(P, M, names, layout).visit(fdef)
         for _ in range(4):
             if not _propagate(fdef):
                 break
-            _Specialiser(P, M, {}).visit(fdef)
+            _Specialiser(P, M, {}, layout).visit(fdef)
         body.append(fdef)
-    if FUSE:   # the callees stay defined for the few calls left inside expressions
-        fused = _fuse({f.name: f for f in body}, spec[root], P, M, namespace, pick)
+    if root not in spec:
+        raise SpecializeError(f'unknown root {root!r}')
+    if FUSE or layout is not None:   # the callees stay defined for calls left in expressions
+        given = frozenset(k for k, v in (bind or {}).items() if v is GIVEN)
+        fused = _fuse({f.name: f for f in body}, spec[root], P, M, namespace, pick, layout,
+                      given)
         body = [f for f in body if f.name != spec[root]] + [fused]
     module = ast.fix_missing_locations(ast.Module(body=body, type_ignores=[]))
-    exec(compile(module, f'<pac2002 kernel {P.source or "params"}>', 'exec'), namespace)
-    return namespace[spec[root]]
+    return module, namespace, ambiguous, spec[root]
+
+
+GIVEN = object()   # marks a bound root argument as "not None" (see ``_generate``)
+_KERNEL_SOURCES: dict[str, str] = {}   # filename -> generated source (for linecache)
+
+
+def _register_source(filename: str, source: str) -> None:
+    """Make ``source`` visible to tracebacks, pdb and profilers under ``filename``."""
+    linecache.cache[filename] = (len(source), None, source.splitlines(True), filename)
+    _KERNEL_SOURCES[filename] = source
+
+
+def _build(P, M, pick: tuple[int, ...] | None = None, root: str = 'steady_state._solve'):
+    """Compile the specialised formula function ``root`` for tyre ``P`` and mode ``M``.
+
+    ``root`` is a qualified name of a formula function (``steady_state._solve`` by default,
+    or e.g. ``common.rolling_radius``, ``kinematics.wheel_slips``).  With ``pick`` (output
+    indices), the kernel returns only those outputs, in that order, and the computations
+    nothing picked needs are removed (dead assignments).  The generated source is
+    registered with ``linecache`` (tracebacks show its lines).
+    """
+    module, namespace, ambiguous, name = _generate(P, M, pick, root)
+    for fdef in module.body:
+        free = {n.id for n in ast.walk(fdef) if isinstance(n, ast.Name)
+                and isinstance(n.ctx, ast.Load)} - _locals(fdef)
+        clash = sorted(free & ambiguous)
+        if clash:
+            raise SpecializeError(f'{fdef.name} reads {", ".join(clash)}, defined differently '
+                                  'in two formula modules (merged namespace)')
+        check_subset(fdef, f'kernel {fdef.name}')
+    source = ast.unparse(module) + '\n'
+    filename = f'<pac2002 kernel {root} {P.source or "params"} #{len(_KERNEL_SOURCES)}>'
+    _register_source(filename, source)
+    exec(compile(source, filename, 'exec'), namespace)
+    return namespace[name]
 
 
 # --- fusion: inline the formula functions into one body, then scalar-replace records --------
@@ -402,11 +660,45 @@ class _Inliner:
                 out.append(ast.Assign([target], ret))
         return out
 
+    def _hoist(self, st: ast.Assign) -> list:
+        """``t = g(f(x))`` -> ``_call_k = f(x); t = g(_call_k)`` for unconditional calls ``f``.
+
+        Calls of the specialised functions inside an expression are bound to fresh names
+        first, so the statement-level inliner reaches them; calls inside a conditional
+        (``a if c else f(x)``, ``c and f(x)``) stay where they are (evaluated only there).
+        """
+        pre: list = []
+        inliner = self
+
+        class _H(ast.NodeTransformer):
+            def visit_IfExp(self, node):
+                node.test = self.visit(node.test)
+                return node
+
+            def visit_BoolOp(self, node):
+                node.values[0] = self.visit(node.values[0])
+                return node
+
+            def visit_Call(self, node):
+                self.generic_visit(node)
+                if inliner._callee(node) is None:
+                    return node
+                inliner.count += 1
+                name = f'_call_{inliner.count}'
+                pre.append(ast.Assign([ast.Name(name, ast.Store())], node))
+                return ast.Name(name, ast.Load())
+
+        if self._callee(st.value) is None:
+            st.value = _H().visit(st.value)
+        return pre
+
     def block(self, body: list) -> list:
         """Inline every eligible call site of a statement list (recursively)."""
         out = []
         for st in body:
             if isinstance(st, ast.Assign) and len(st.targets) == 1:
+                for h in self._hoist(st):
+                    out += self._expand(self._callee(h.value), h.value, h.targets[0])
                 fdef = self._callee(st.value)
                 if fdef is not None:
                     out += self._expand(fdef, st.value, st.targets[0])
@@ -591,7 +883,7 @@ def _simplify(fn: ast.FunctionDef, records: dict[str, tuple[str, ...]], namespac
 
 
 def _fuse(fdefs: dict[str, ast.FunctionDef], root: str, P, M, namespace: dict,
-          pick: tuple[int, ...] | None = None):
+          pick: tuple[int, ...] | None = None, layout=None, given: frozenset[str] = frozenset()):
     """Inline everything reachable from ``root`` and simplify the single function left."""
     records = {name: obj._fields for name, obj in namespace.items()
                if isinstance(obj, type) and issubclass(obj, tuple) and hasattr(obj, '_fields')}
@@ -610,12 +902,16 @@ def _fuse(fdefs: dict[str, ast.FunctionDef], root: str, P, M, namespace: dict,
             raise RuntimeError('pick needs a root ending in `return (...)`')
         ret.value.elts = [ret.value.elts[i] for i in pick]
     fn.body = _split_tuples(fn.body)
+    for _ in range(3):                      # known None / not None (bound arguments)
+        fn.body = _fold_none(fn.body, given)
+        _Specialiser(P, M, {}, layout).visit(fn)
+        fn.body = _truncate_after_return(fn.body)
     _ssa(fn)
     fn.body = _hoist_record_args(fn.body, records)
     for _ in range(12):
         fn.body = _split_tuples(fn.body)
         changed = _propagate(fn)
-        _Specialiser(P, M, {}).visit(fn)
+        _Specialiser(P, M, {}, layout).visit(fn)
         changed = _simplify(fn, records, namespace) or changed
         if not changed:
             break

@@ -16,7 +16,7 @@ import numpy as np
 import numpy.typing as npt
 
 from pac2002_ros.errors import ModelInputError
-from pac2002_ros.model import extras, fx, fy, mx_my, mz, specialize, turn_slip
+from pac2002_ros.model import extras, fx, fy, kernels, mx_my, mz, specialize, turn_slip
 from pac2002_ros.model.backend import NP, PY
 from pac2002_ros.model.common import EPS_M, preprocess, rolling_radius
 from pac2002_ros.model.modes import Mode
@@ -222,12 +222,26 @@ def _row(solve, P, M: Mode, *args, pick: tuple[int, ...] | None = None) -> tuple
         return out if pick is None else tuple(out[i] for i in pick)
 
 
+def _rows_compiled(params, M: Mode, cols: Array, omega_given: bool, phi) -> Array:
+    """``_rows`` on the compiled kernel (kernels.py): one loop over the rows, parallel if long."""
+    n = cols.shape[1]
+    mod = kernels.steady_kernel(params, M, omega_given, phi is not None)
+    X = cols if omega_given else cols[:7]
+    if phi is not None:
+        X = np.concatenate((X, np.asarray(phi, dtype=float).reshape(1, n)))
+    out = np.empty((_NCOL, n))
+    (mod.batch_par if n >= kernels.PARALLEL_N else mod.batch)(X, kernels.pack(params), out)
+    return out
+
+
 def _rows(params, M: Mode, cols: Array, omega_given: bool, phi) -> Array:
     """Evaluate all rows of the (8, N) input array; returns a (34, N) float array."""
     n = cols.shape[1]
     per_row = not hasattr(params, 'FNOMIN')
     if per_row and len(params) != n:
         raise ModelInputError(f'{len(params)} parameter sets for {n} rows')
+    if not per_row and kernels.available():
+        return _rows_compiled(params, M, cols, omega_given, phi)
     if n <= SMALL_N or per_row:
         lists = cols.tolist()
         phis = phi.tolist() if phi is not None else None
@@ -353,6 +367,13 @@ def evaluate(params, Fz, kappa, alpha, gamma=0.0, phit=0.0, Vx=None, P=None, ome
     Outputs
         The 30 outputs of spec §3.16 as (N,) arrays (``a2`` = 2a, ``b2`` = 2b).
     """
+    return Outputs(*_evaluate(params, Fz, kappa, alpha, gamma, phit, Vx, P, omega, mode, preset,
+                              use_mode, side, _finite))
+
+
+def _evaluate(params, Fz, kappa, alpha, gamma, phit, Vx, P, omega, mode, preset, use_mode,
+              side, finite: bool) -> Array:
+    """``evaluate`` as the (30, N) output array (``mfeval`` returns its transpose)."""
     M = _resolve_mode(mode, preset, use_mode)
     cols, omega_given = _inputs(Fz, kappa, alpha, gamma, phit, Vx, P, omega, params)
     flip = mirrored(params, side, use_mode)
@@ -365,9 +386,9 @@ def evaluate(params, Fz, kappa, alpha, gamma=0.0, phit=0.0, Vx=None, P=None, ome
     if M.limits and out[17].min() < 0.0:                                # §3.15.6 muy rule
         out[17] = np.abs(out[17])
     out[28] = _inst_kya(out[1], full[33], out[25])
-    if _finite:
+    if finite:
         out = _sanitize(out)
-    return Outputs(*out)
+    return out
 
 
 def _inst_kya(Fy: Array, alpha: Array, Kya: Array) -> Array:
@@ -409,8 +430,8 @@ def mfeval(tir_or_params, inputs, mode: int = 111, preset: str = 'mfeval') -> Ar
         raise ModelInputError(f'inputs must be an (N, 6..8) array, got shape {x.shape}')
     P = x[:, 6] if x.shape[1] >= 7 else None
     omega = x[:, 7] if x.shape[1] >= 8 else None
-    return evaluate(params, x[:, 0], x[:, 1], x[:, 2], x[:, 3], x[:, 4], x[:, 5], P, omega,
-                    mode, preset).as_array()
+    return _evaluate(params, x[:, 0], x[:, 1], x[:, 2], x[:, 3], x[:, 4], x[:, 5], P, omega,
+                     mode, preset, None, None, True).T
 
 
 def forces(params, Fz, kappa, alpha, gamma=0.0, phit=0.0, Vx=None, omega=None, phi=None,
@@ -450,6 +471,11 @@ def forces_row(P, M: Mode, Fz: float, kappa: float, alpha: float, gamma: float, 
 
     For per-wheel loops in the transient models (no array overhead).  Inputs must be finite.
     """
+    if kernels.available():
+        mod = kernels.steady_kernel(P, M, omega is not None, phi is not None, _FORCE_IDX)
+        args = [x for x in (omega, phi) if x is not None]
+        return _finite(mod.kernel(kernels.pack(P), Fz, kappa, alpha, gamma, phit, Vx,
+                                  float(P.INFLPRES), *args))
     return _finite(_row(_kernel(P, M, _FORCE_IDX), P, M, Fz, kappa, alpha, gamma, phit, Vx,
                         P.INFLPRES, omega, phi, pick=_FORCE_IDX))
 
@@ -458,8 +484,26 @@ def forces_solver(P, M: Mode):
     """Return ``forces_row`` bound to (P, M): ``f(Fz, kappa, alpha, gamma, phit, Vx, omega, phi)``.
 
     The per-tyre kernel is compiled now, so a long-lived caller (a wheel of a transient
-    model) skips the per-call kernel look-up.
+    model) skips the per-call kernel look-up.  With numba (kernels.py) the compiled kernel
+    of the mode is bound with the packed parameters; the variant for ``phi`` given is
+    loaded now when the mode has turn slip (the transient models pass phi exactly then).
     """
+    if kernels.available():
+        pa = kernels.pack(P)
+        p_in = float(P.INFLPRES)
+        k_none = kernels.steady_kernel(P, M, True, False, _FORCE_IDX).kernel
+        k_phi = kernels.steady_kernel(P, M, True, True, _FORCE_IDX).kernel if M.turn_slip \
+            else None
+
+        def row_nb(Fz, kappa, alpha, gamma, phit, Vx, omega, phi=None):
+            if omega is None:
+                return forces_row(P, M, Fz, kappa, alpha, gamma, phit, Vx, omega, phi)
+            if phi is None:
+                return _finite(k_none(pa, Fz, kappa, alpha, gamma, phit, Vx, p_in, omega))
+            if k_phi is None:
+                return forces_row(P, M, Fz, kappa, alpha, gamma, phit, Vx, omega, phi)
+            return _finite(k_phi(pa, Fz, kappa, alpha, gamma, phit, Vx, p_in, omega, phi))
+        return row_nb
     kern = compiled(P, M, 'steady_state._solve', _FORCE_IDX)
     if kern is None:
         return functools.partial(forces_row, P, M)
