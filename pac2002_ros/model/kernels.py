@@ -134,7 +134,7 @@ def _structural() -> frozenset[str]:
 
 @functools.lru_cache(maxsize=1)
 def layout() -> Layout:
-    """Return the parameter layout of every kernel (float fields in TireParams order, then derived)."""
+    """Return the parameter layout of the kernels (float fields in TireParams order, derived)."""
     from pac2002_ros.model.params import TireParams
 
     names = tuple(f.name for f in dataclasses.fields(TireParams) if f.type in (float, int))
@@ -149,7 +149,7 @@ _PACKED: dict[int, tuple] = {}
 
 
 def pack(P) -> np.ndarray:
-    """Return the run-time parameter array of TireParams ``P`` (C-contiguous float64; do not write).
+    """Return the run-time parameter array of ``P`` (C-contiguous float64; do not write).
 
     Cached per object (TireParams are frozen): repeated calls with one object cost a lookup.
     """

@@ -896,8 +896,12 @@ def _fuse(fdefs: dict[str, ast.FunctionDef], root: str, P, M, namespace: dict,
         fn.body = inliner.block(fn.body)
         if inliner.count == before:
             break
+    ret = fn.body[-1]
+    if (isinstance(ret, ast.Return) and isinstance(ret.value, ast.Call)
+            and isinstance(ret.value.func, ast.Name) and ret.value.func.id in records
+            and not ret.value.keywords):
+        ret.value = ast.Tuple(ret.value.args, ast.Load())   # a record result: its fields
     if pick is not None:
-        ret = fn.body[-1]
         if not (isinstance(ret, ast.Return) and isinstance(ret.value, ast.Tuple)):
             raise RuntimeError('pick needs a root ending in `return (...)`')
         ret.value.elts = [ret.value.elts[i] for i in pick]

@@ -96,7 +96,51 @@ class Forces(NamedTuple):
     Mzphi_inf: Array  # (E67)
 
 
-_FORCE_IDX = (0, 1, 5, 3, 4, 29, 25, 16, 17, 30, 26, 27, 12, 19, 21, 15, 31, 32)
+class Solved(NamedTuple):
+    """What ``_solve`` returns: the 30 ``Outputs`` (same names and order) and four internals.
+
+    Named so that adding a field is one edit; the kernel generator scalar-replaces it
+    (generated kernels return the plain tuple in this order).
+    """
+
+    Fx: Any
+    Fy: Any
+    Fz: Any
+    Mx: Any
+    My: Any
+    Mz: Any
+    kappa: Any
+    alpha: Any
+    gamma: Any
+    phit: Any
+    Vx: Any
+    P: Any
+    Re: Any
+    rho: Any
+    a2: Any
+    t: Any
+    mux: Any
+    muy: Any
+    omega: Any
+    Rl: Any
+    b2: Any
+    Mzr: Any
+    Cx: Any
+    Cy: Any
+    Cz: Any
+    Kya: Any
+    sigmax: Any
+    sigmay: Any
+    instKya: Any
+    Kxk: Any
+    a: Any           # half contact length [m] (E114)
+    Mzphi: Any       # spin moment Drphi [N m] (E71)
+    Mzphi_inf: Any   # (E67)
+    alpha_p: Any     # processed alpha [rad] (P12), for instKya (E122)
+
+
+_S = {name: i for i, name in enumerate(Solved._fields)}
+_FORCE_IDX = tuple(_S[f] for f in Forces._fields)   # the Forces fields within Solved
 
 
 def _omega_estimate(xp, P, pre, vector: bool):
@@ -163,13 +207,13 @@ def _solve(xp, P, M: Mode, Fz, kappa, alpha, gamma, phit, Vx, p, omega, phi=None
     rho, Rl, Cz = extras.deflection(xp, P, pre.Fz_low, R_om, omega_out, Fx, Fy, pre.dpi)
     Cx, Cy = extras.carcass_stiffness(P, pre.dfz, pre.dpi)
     sigmax, sigmay = extras.relaxation_lengths(xp, P, pre.Fz, pre.dfz, pre.Fz0p, pre.gamma)
-    return (Fx, Fy, pre.uFz, Mx, My, Mz, pre.kappa_out, pre.alpha_out, gamma, pre.phit, Vx,
-            pre.p, Re, rho, 2.0 * a, mzr.t, fx0.mux, fy0.muy, omega_out, Rl, P.WIDTH,
-            mzr.Mzr, Cx, Cy, Cz, fy0.Kya, sigmax, sigmay, 0.0, fx0.Kxk, a, mzc.Mzphi,
-            mzc.Mzphi_inf, pre.alpha)
+    return Solved(Fx, Fy, pre.uFz, Mx, My, Mz, pre.kappa_out, pre.alpha_out, gamma, pre.phit, Vx,
+                  pre.p, Re, rho, 2.0 * a, mzr.t, fx0.mux, fy0.muy, omega_out, Rl, P.WIDTH,
+                  mzr.Mzr, Cx, Cy, Cz, fy0.Kya, sigmax, sigmay, 0.0, fx0.Kxk, a, mzc.Mzphi,
+                  mzc.Mzphi_inf, pre.alpha)
 
 
-_NCOL = 34  # 30 outputs + a, Mzphi, Mzphi_inf, processed alpha
+_NCOL = len(Solved._fields)  # 30 outputs + a, Mzphi, Mzphi_inf, processed alpha
 SPECIALIZE = True  # plain-float rows use the kernel compiled for the tyre (specialize.py)
 
 
@@ -313,9 +357,9 @@ def mirrored(params, side: str | None, use_mode: int | None = None) -> bool:
     return flip != (s != measured)
 
 
-_MIRROR_INPUTS = (2, 3, 4)        # alpha, gamma, phit            (E10)
-_MIRROR_OUTPUTS = (1, 3, 5, 21)   # Fy, Mx, Mz, Mzr                (E11)
-_MIRROR_ECHO = (7, 8, 9, 33)      # echoed alpha, gamma, phit, processed alpha
+_MIRROR_INPUTS = tuple(_INPUT_NAMES.index(n) for n in ('alpha', 'gamma', 'phit'))  # E10
+_MIRROR_OUTPUTS = tuple(_S[n] for n in ('Fy', 'Mx', 'Mz', 'Mzr'))                  # E11
+_MIRROR_ECHO = tuple(_S[n] for n in ('alpha', 'gamma', 'phit', 'alpha_p'))  # echoed inputs
 
 
 def _sanitize(out: Array) -> Array:
@@ -383,9 +427,10 @@ def _evaluate(params, Fz, kappa, alpha, gamma, phit, Vx, P, omega, mode, preset,
     if flip:
         full[_MIRROR_OUTPUTS + _MIRROR_ECHO, :] *= -1.0                 # E11
     out = full[:30]
-    if M.limits and out[17].min() < 0.0:                                # §3.15.6 muy rule
-        out[17] = np.abs(out[17])
-    out[28] = _inst_kya(out[1], full[33], out[25])
+    muy = _S['muy']
+    if M.limits and out[muy].min() < 0.0:                               # §3.15.6 muy rule
+        out[muy] = np.abs(out[muy])
+    out[_S['instKya']] = _inst_kya(out[_S['Fy']], full[_S['alpha_p']], out[_S['Kya']])
     if finite:
         out = _sanitize(out)
     return out
@@ -452,7 +497,7 @@ def forces(params, Fz, kappa, alpha, gamma=0.0, phit=0.0, Vx=None, omega=None, p
         ph = None if ph is None else -ph
     out = _rows(params, M, cols, omega is not None, ph)
     if mirror:
-        out[(*_MIRROR_OUTPUTS, 31), :] *= -1.0                         # E11 (+ Mzphi)
+        out[(*_MIRROR_OUTPUTS, _S['Mzphi']), :] *= -1.0               # E11 (+ Mzphi)
     out = _sanitize(out)
     return Forces(*(out[i] for i in _FORCE_IDX))
 

@@ -1,0 +1,33 @@
+"""Every model test runs on both paths: pure Python and the compiled kernels (issue 9).
+
+The ``compiled`` leg exists when numba is installed (extra ``fast``) and PAC2002_NO_NUMBA is
+unset; kernels compile once per machine (disk cache, ``kernels.cache_dir()``), so a second
+session only loads them.  ``@pytest.mark.backend('python')`` runs a test on one path only
+(e.g. one that compares both paths itself).
+"""
+
+import pytest
+
+from pac2002_ros.model import kernels
+
+BACKENDS = ['python', 'compiled'] if kernels.available() else ['python']
+
+
+def pytest_configure(config):
+    config.addinivalue_line('markers', 'backend(name): run a model test on one backend only')
+
+
+def pytest_generate_tests(metafunc):
+    if 'model_backend' in metafunc.fixturenames:
+        mark = metafunc.definition.get_closest_marker('backend')
+        names = [n for n in BACKENDS if mark is None or n in mark.args]
+        metafunc.parametrize('model_backend', names or [pytest.param(
+            mark.args[0], marks=pytest.mark.skip(reason='numba not installed'))], indirect=True)
+
+
+@pytest.fixture(autouse=True)
+def model_backend(request):
+    """Run the test with the compiled kernels on or off; yields the backend's name."""
+    prev = kernels.set_enabled(request.param == 'compiled')
+    yield request.param
+    kernels.set_enabled(prev)
