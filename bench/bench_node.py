@@ -16,6 +16,20 @@ Prints, over the measuring window (after ``--warmup``):
 
 Targets (issue 4): rate >= 99.5 %, CPU <= 30 % of one core, latency p99 <= 2 ms.
 
+Also printed: the start time (child spawned -> first wrench here; with ``--fresh-cache`` the
+compiled kernels start from an empty cache: the first start of a machine).
+
+``--compare`` (issue 9) runs the node and then the ``--baseline`` node in the same run and
+prints the issue-9 targets as differences to that baseline: node CPU - baseline CPU <= 8 % of
+one core, rate >= 99.5 %, latency p99 <= baseline p99 + 1 ms.  ``--mu-every S`` changes
+``fl.mu`` (all wheels' ``W.mu``) every S seconds through the parameter service during the
+window (road transitions running all the time).  ``--profile`` runs the node under a
+sampling profiler (a thread here, outside node.py, every 2 ms) and prints where the node's
+executor thread spends its wall time: model, publish, take (subscription callbacks and
+message parsing), timer/glue (node.py outside the model), rclpy (its Python) and C/idle (the
+executor's wait and rclpy's C++); the profiler itself costs some CPU, so the CPU figures of a
+profiled run are not the node's.
+
 ``--baseline`` runs, instead of the tire node, a bare rclpy node with the same topics, QoS,
 executor and 1 kHz timer that publishes the wrenches without any model or node logic (the
 load echoed in Fz): the rclpy / DDS floor on this machine, to compare the node's CPU with.
@@ -55,8 +69,70 @@ def _parser() -> argparse.ArgumentParser:
                    help='node slip_decimation (default: the node default)')
     p.add_argument('--baseline', action='store_true',
                    help='measure a bare rclpy node with the same topics instead (the floor)')
+    p.add_argument('--compare', action='store_true',
+                   help='node, then baseline, in one run: print the issue-9 differences')
+    p.add_argument('--mu-every', type=float, default=0.0,
+                   help='set W.mu of every wheel every this many seconds (0: never)')
+    p.add_argument('--fresh-cache', action='store_true',
+                   help='empty compiled-kernel cache for the node (first-start time)')
+    p.add_argument('--profile', action='store_true',
+                   help='sample where the node spends its time (adds overhead)')
+    p.add_argument('--turn-slip', action='store_true', help='node turn_slip:=true')
     p.add_argument('--serve-baseline', action='store_true', help=argparse.SUPPRESS)
+    p.add_argument('--serve-profiled', default='', help=argparse.SUPPRESS)
     return p
+
+
+_CATEGORIES = ('model', 'publish', 'take', 'timer/glue', 'rclpy', 'C/idle')
+
+
+def _classify(frame) -> str:
+    """Category of the innermost frames of a sampled stack (see the module docstring)."""
+    names = []
+    while frame is not None:
+        names.append((frame.f_code.co_filename, frame.f_code.co_name))
+        frame = frame.f_back
+    for fn, name in names:                                  # innermost first
+        if '/pac2002_ros/model/' in fn or '/kernels/k_' in fn:
+            return 'model'
+        if 'rclpy' in fn and 'publish' in name:
+            return 'publish'
+        if fn.endswith(('ros_io.py', 'ros_wire.py')) or ('rclpy' in fn and 'take' in name):
+            return 'take'
+        if '/pac2002_ros/' in fn:
+            return 'timer/glue'
+    inner = names[0][0] if names else ''
+    return 'rclpy' if 'rclpy' in inner and names[0][1] not in ('spin_once', 'spin') \
+        else 'C/idle'
+
+
+def _serve_profiled(out_path: str, node_argv: list[str]) -> int:
+    """Run the tire node in this process with a sampling thread writing category counts."""
+    import json
+    import threading
+
+    from pac2002_ros import node as tire_node
+
+    main_id = threading.get_ident()
+    counts = dict.fromkeys(_CATEGORIES, 0)
+    stop = threading.Event()
+
+    def sample() -> None:
+        last = time.monotonic()
+        while not stop.wait(0.002):
+            frame = sys._current_frames().get(main_id)
+            if frame is not None:
+                counts[_classify(frame)] += 1
+            if time.monotonic() - last > 0.5:
+                last = time.monotonic()
+                Path(out_path).write_text(json.dumps(counts))
+
+    threading.Thread(target=sample, daemon=True).start()
+    try:
+        return tire_node.main(['tire_node', *node_argv])
+    finally:
+        stop.set()
+        Path(out_path).write_text(json.dumps(counts))
 
 
 def _serve_baseline(rate_hz: float) -> int:
@@ -112,23 +188,50 @@ def _start_node(args: argparse.Namespace, env: dict[str, str]) -> subprocess.Pop
     if args.baseline:
         return subprocess.Popen([sys.executable, __file__, '--serve-baseline', '--rate-hz',
                                  str(args.rate_hz)], env=env)
-    cmd = [sys.executable, '-m', 'pac2002_ros.node', '--executor', args.executor,
-           '--ros-args', '--log-level', 'warn',
+    node_args = ['--executor', args.executor, '--ros-args', '--log-level', 'warn',
            '-p', f'wheels:=[{",".join(WHEELS)}]', '-p', f'rate_hz:={args.rate_hz}',
            '-p', f'transient_model:={args.model}', '-p', 'input_timeout:=1.0']
     if args.tir:
-        cmd += ['-p', f'tir_file:={args.tir}']
+        node_args += ['-p', f'tir_file:={args.tir}']
     if args.slip_decimation is not None:
-        cmd += ['-p', f'slip_decimation:={args.slip_decimation}']
+        node_args += ['-p', f'slip_decimation:={args.slip_decimation}']
+    if args.turn_slip:
+        node_args += ['-p', 'turn_slip:=true']
+    if args.profile:
+        cmd = [sys.executable, __file__, '--serve-profiled', args.profile_out, '--', *node_args]
+    else:
+        cmd = [sys.executable, '-m', 'pac2002_ros.node', *node_args]
     return subprocess.Popen(cmd, env=env)
 
 
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark and print the numbers; 0 when every target is met, else 1."""
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if '--serve-profiled' in argv:           # the profiled child; after -- the node's args
+        i = argv.index('--serve-profiled')
+        return _serve_profiled(argv[i + 1], argv[argv.index('--') + 1:])
     args = _parser().parse_args(argv)
     if args.serve_baseline:
         return _serve_baseline(args.rate_hz)
+    if args.compare:
+        node = _measure(args)
+        base = _measure(argparse.Namespace(**{**vars(args), 'baseline': True,
+                                              'profile': False, 'mu_every': 0.0}))
+        return _compare(node, base)
+    return _measure(args)['code']
+
+
+def _measure(args: argparse.Namespace) -> dict:
+    """One run of the node (or baseline) against the feeder; returns the measured numbers."""
+    import tempfile
+
+    args.profile_out = ''
+    tmp = tempfile.TemporaryDirectory()
+    if args.profile:
+        args.profile_out = str(Path(tmp.name) / 'profile.json')
     env = _env()
+    if args.fresh_cache:
+        env['PAC2002_CACHE_DIR'] = str(Path(tmp.name) / 'kernels')
     os.environ.update({k: env[k] for k in ('ROS_AUTOMATIC_DISCOVERY_RANGE', 'ROS_DOMAIN_ID')})
     # A ROS client by nature (ruff.toml allows ROS only in the package's ROS modules).
     from geometry_msgs.msg import TwistStamped, WrenchStamped
@@ -138,6 +241,7 @@ def main(argv: list[str] | None = None) -> int:
     from rclpy.qos import qos_profile_sensor_data
     from std_msgs.msg import Float64
 
+    t_spawn = time.monotonic()
     child = _start_node(args, env)
     rclpy.init()
     node = Node('bench_feeder')
@@ -170,6 +274,8 @@ def main(argv: list[str] | None = None) -> int:
 
     def on_wrench(m: WrenchStamped) -> None:
         t = time.perf_counter()
+        if 'start_s' not in state:
+            state['start_s'] = time.monotonic() - t_spawn
         if not state['measure']:
             return
         stamps.append(m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec)
@@ -183,15 +289,35 @@ def main(argv: list[str] | None = None) -> int:
     node.create_timer(1.0 / args.feed_hz, feed)
     executor = EventsExecutor()
     executor.add_node(node)
+    mu_client = None
+    if args.mu_every > 0.0 and not args.baseline:
+        from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+        from rcl_interfaces.srv import SetParameters
+        mu_client = node.create_client(SetParameters, '/tire_node/set_parameters')
+
+        def change_mu() -> None:
+            if not state['measure'] or not mu_client.service_is_ready():
+                return
+            state['mu'] = 0.7 if state.get('mu', 1.0) == 1.0 else 1.0
+            req = SetParameters.Request()
+            req.parameters = [Parameter(name=f'{w}.mu', value=ParameterValue(
+                type=ParameterType.PARAMETER_DOUBLE, double_value=state['mu']))
+                for w in WHEELS]
+            mu_client.call_async(req)
+            state['mu_changes'] = state.get('mu_changes', 0) + 1
+        node.create_timer(args.mu_every, change_mu)
     try:
-        end = time.monotonic() + 20.0
+        end = time.monotonic() + 120.0      # a first start may compile kernels
         while node.count_subscribers('fl/load') == 0 or node.count_publishers('fl/wrench') == 0:
             executor.spin_once(timeout_sec=0.05)
             if time.monotonic() > end or child.poll() is not None:
                 print('bench: the node did not come up', file=sys.stderr)
-                return 2
+                return {'code': 2}
         t_end = time.monotonic() + args.warmup
-        while time.monotonic() < t_end:
+        while time.monotonic() < t_end or 'start_s' not in state:
+            if time.monotonic() > t_end + 120.0:
+                print('bench: no wrench arrived', file=sys.stderr)
+                return {'code': 2}
             executor.spin_once(timeout_sec=0.05)
         state['measure'] = True
         cpu0, wall0 = _cpu_seconds(child.pid), time.monotonic()
@@ -209,15 +335,52 @@ def main(argv: list[str] | None = None) -> int:
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
-    return _report(args, np.array(stamps, dtype=np.int64), np.array(arrivals),
-                   np.array(latency), 100.0 * (cpu1 - cpu0) / (wall1 - wall0))
+    res = _report(args, np.array(stamps, dtype=np.int64), np.array(arrivals),
+                  np.array(latency), 100.0 * (cpu1 - cpu0) / (wall1 - wall0))
+    res['start_s'] = state.get('start_s', float('nan'))
+    print(f'  start           {res["start_s"]:9.2f} s  (spawn -> first wrench'
+          f'{", empty kernel cache" if args.fresh_cache else ""})')
+    if args.mu_every > 0.0 and not args.baseline:
+        print(f'  W.mu changes    {state.get("mu_changes", 0):9d}  (every {args.mu_every:g} s)')
+    if args.profile:
+        _print_profile(args.profile_out)
+    tmp.cleanup()
+    return res
+
+
+def _print_profile(path: str) -> None:
+    import json
+
+    try:
+        counts = json.loads(Path(path).read_text())
+    except (OSError, ValueError):
+        print('  profile         (no samples written)')
+        return
+    total = sum(counts.values()) or 1
+    shares = '  '.join(f'{k} {100.0 * counts[k] / total:.1f} %' for k in _CATEGORIES)
+    print(f'  where (wall time of the executor thread, {total} samples): {shares}')
+
+
+def _compare(node: dict, base: dict) -> int:
+    """Print the issue-9 targets as differences to the baseline measured in the same run."""
+    if node['code'] == 2 or base['code'] == 2:
+        return 2
+    d_cpu = node['cpu'] - base['cpu']
+    d_lat = node['l99_ms'] - base['l99_ms']
+    ok = d_cpu <= 8.0 and node['frac'] >= TARGETS['rate'] and d_lat <= 1.0
+    print('issue 9 (node vs baseline, same run; a shared machine adds noise):')
+    print(f'  CPU node - baseline  {d_cpu:7.1f} % of one core  (target <= 8 %)')
+    print(f'  rate                 {100 * node["frac"]:7.2f} %  (target >= 99.5 %)')
+    print(f'  latency p99 - base   {d_lat:7.3f} ms  (target <= 1 ms)')
+    print('  issue 9 targets met' if ok else '  ISSUE 9 TARGET MISSED')
+    return 0 if ok else 1
 
 
 def _report(args: argparse.Namespace, stamps: np.ndarray, arrivals: np.ndarray,
-            latency: np.ndarray, cpu: float) -> int:
+            latency: np.ndarray, cpu: float) -> dict:
     if stamps.size < 3:
         print(f'bench: too few wrenches ({stamps.size})', file=sys.stderr)
-        return 2
+        return {'code': 2}
     if latency.size == 0:   # no wrench carried a fed load (e.g. a model without Fz output)
         latency = np.array([np.inf])
     period = np.diff(arrivals)
@@ -240,7 +403,7 @@ def _report(args: argparse.Namespace, stamps: np.ndarray, arrivals: np.ndarray,
     ok = frac >= TARGETS['rate'] and cpu <= TARGETS['cpu'] and \
         1e3 * l99 <= TARGETS['latency_p99_ms']
     print('  all targets met' if ok else '  TARGET MISSED')
-    return 0 if ok else 1
+    return {'code': 0 if ok else 1, 'cpu': cpu, 'frac': frac, 'l99_ms': 1e3 * l99}
 
 
 if __name__ == '__main__':

@@ -1,23 +1,41 @@
-"""Steady-state benchmark: batch throughput and small-N call latency (issue 2).
+"""Steady-state benchmark: small-N call latency and batch throughput, as ratios (issue 9).
 
-Prints evaluations per second for 1e5 and 1e6 random rows (modes 111 and 112; median of
-repeated calls after one untimed warm-up call, since the first touch of a few hundred MB of
-fresh memory costs up to 2x on this VM) and the median time of one ``evaluate`` call for
-N = 1, 4, 8 rows.  Not collected by pytest.
-Run: ``python bench/bench_steady.py [--tir FILE]``.
+Every number is printed as a ratio to a unit timed in the same run, so it means the same on
+a fast and a slow (or shared) machine:
+
+* scalar unit: one ``math`` Magic Formula block ``y = D·sin(C·atan(B·x − E·(B·x − atan(B·x))))``
+  on Python floats; one ``evaluate`` of 4 rows is quoted in these blocks
+  (issue 9 target <= 40);
+* numpy unit: the same block as one numpy expression over the rows, per row; the batch
+  (mode 111, 2·10^5 rows, ``evaluate`` and ``mfeval``) is quoted in these blocks per row
+  (target <= 25, all cores; ``mfeval`` must cost no more than ``evaluate``).
+
+Both backends are measured: ``python`` (pure-Python/numpy formula code) and ``compiled``
+(numba kernels, extra ``fast``).  Also the first-start and cached-start time of the compiled
+kernels: a fresh process evaluating one row with an empty kernel cache, then again with the
+cache filled.  Not collected by pytest.
+Run: ``python bench/bench_steady.py [--tir FILE] [--rows N]``.
 """
 
 from __future__ import annotations
 
 import argparse
 import logging
+import math
+import os
+import subprocess
+import sys
+import tempfile
 import time
 
 import numpy as np
 
+from pac2002_ros.model import kernels
 from pac2002_ros.model.params import read_tir
-from pac2002_ros.model.steady_state import evaluate
+from pac2002_ros.model.steady_state import evaluate, mfeval
 from pac2002_ros.resources import default_tir_path
+
+TARGETS = {'evaluate4_blocks': 40.0, 'batch_blocks_per_row': 25.0}
 
 
 def random_rows(params, n: int, rng: np.random.Generator) -> dict[str, np.ndarray]:
@@ -28,44 +46,132 @@ def random_rows(params, n: int, rng: np.random.Generator) -> dict[str, np.ndarra
                 phit=rng.uniform(-0.2, 0.2, n), Vx=rng.uniform(1.0, 40.0, n))
 
 
-def bench_batch(params, n: int, mode: int, repeat: int) -> float:
-    """Median evaluations per second over ``repeat`` calls of ``n`` rows."""
-    rows = random_rows(params, n, np.random.default_rng(1))
-    evaluate(params, mode=mode, **rows)  # warm-up: first touch of fresh memory is slow in VMs
-    rates = []
+def _median(fn, repeat: int) -> float:
+    times = []
     for _ in range(repeat):
         t0 = time.perf_counter()
-        evaluate(params, mode=mode, **rows)
-        rates.append(n / (time.perf_counter() - t0))
-    return float(np.median(rates))
-
-
-def bench_call(params, n: int, calls: int) -> float:
-    """Median time [us] of one evaluate() call with ``n`` rows (mode 111)."""
-    rows = random_rows(params, n, np.random.default_rng(2))
-    times = []
-    for _ in range(calls):
-        t0 = time.perf_counter()
-        evaluate(params, mode=111, **rows)
+        fn()
         times.append(time.perf_counter() - t0)
-    return float(np.median(times)) * 1e6
+    return float(np.median(times))
+
+
+def scalar_block_s(calls: int = 200_000) -> float:
+    """Median time [s] of one scalar ``math`` Magic Formula block."""
+    sin, atan = math.sin, math.atan
+    D, C, B, E = 4000.0, 1.3, 10.0, 0.5
+
+    def run() -> None:
+        x = 0.0
+        for _ in range(calls // 10):
+            for _ in range(10):
+                Bx = B * x
+                _ = D * sin(C * atan(Bx - E * (Bx - atan(Bx))))
+                x += 1e-6
+    return _median(run, 5) / calls
+
+
+def numpy_block_s(n: int) -> float:
+    """Median time [s] per row of the block as one numpy expression over ``n`` rows."""
+    x = np.random.default_rng(0).uniform(-0.5, 0.5, n)
+    D, C, B, E = 4000.0, 1.3, 10.0, 0.5
+
+    def run() -> None:
+        Bx = B * x
+        _ = D * np.sin(C * np.arctan(Bx - E * (Bx - np.arctan(Bx))))
+    run()
+    return _median(run, 7) / n
+
+
+def _backend(name: str) -> None:
+    kernels.set_enabled(name == 'compiled')
+
+
+def bench_call_s(params, n: int, calls: int) -> float:
+    """Median time [s] of one evaluate() call with ``n`` rows (mode 111)."""
+    rows = random_rows(params, n, np.random.default_rng(2))
+    for _ in range(20):
+        evaluate(params, mode=111, **rows)
+    t = []
+    for _ in range(7):
+        t0 = time.perf_counter()
+        for _ in range(calls):
+            evaluate(params, mode=111, **rows)
+        t.append((time.perf_counter() - t0) / calls)
+    return float(np.median(t))
+
+
+def bench_batch_s(params, n: int, repeat: int, shaped: bool) -> float:
+    """Median time [s] per row of ``evaluate`` (or ``mfeval``) over ``n`` rows, mode 111."""
+    rows = random_rows(params, n, np.random.default_rng(1))
+    X = np.column_stack([rows[k] for k in ('Fz', 'kappa', 'alpha', 'gamma', 'phit', 'Vx')])
+    if shaped:
+        def fn():
+            return mfeval(params, X, 111)
+    else:
+        def fn():
+            return evaluate(params, mode=111, **rows)
+    fn()          # warm-up: the first touch of fresh memory is slow in VMs
+    return _median(fn, repeat) / n
+
+
+def start_times(tir: str) -> tuple[float, float]:
+    """Wall time [s] of a fresh process evaluating one row: empty kernel cache, then filled."""
+    code = ('import logging, time; t0 = time.perf_counter(); logging.disable(logging.WARNING)\n'
+            'from pac2002_ros.model import read_tir, evaluate\n'
+            f'p = read_tir({tir!r}); evaluate(p, p.FNOMIN, 0.0, 0.1, mode=111)\n'
+            'print(time.perf_counter() - t0)')
+    out = []
+    with tempfile.TemporaryDirectory() as d:
+        env = dict(os.environ, PAC2002_CACHE_DIR=d)
+        env.pop(kernels.ENV_DISABLE, None)
+        for _ in range(2):
+            r = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True,
+                               text=True, check=True, timeout=600)
+            out.append(float(r.stdout.split()[-1]))
+    return out[0], out[1]
 
 
 def main() -> None:
     """Run the benchmark and print the numbers."""
-    parser = argparse.ArgumentParser(description=__doc__)
+    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--tir', default=str(default_tir_path()))
+    parser.add_argument('--rows', type=int, default=200_000, help='batch rows')
     parser.add_argument('--repeat', type=int, default=5)
+    parser.add_argument('--no-start', action='store_true', help='skip the start-time runs')
     args = parser.parse_args()
     logging.disable(logging.WARNING)
     params = read_tir(args.tir)
-    print(f'tyre: {args.tir}')
-    for n in (10 ** 5, 10 ** 6):
-        for mode in (111, 112):
-            rate = bench_batch(params, n, mode, args.repeat if n < 10 ** 6 else 3)
-            print(f'batch  N={n:>8d} mode {mode}: {rate / 1e6:6.2f} M evaluations/s')
-    for n in (1, 4, 8):
-        print(f'call   N={n}: median {bench_call(params, n, 3000):7.1f} us')
+    have_numba = kernels._numba() is not None
+    backends = ['python', 'compiled'] if have_numba else ['python']
+    print(f'tyre: {args.tir}; backends: {", ".join(backends)}; cores: {os.cpu_count()} '
+          '(numbers are ratios to units timed in this run; a shared machine adds noise)')
+    if have_numba:      # load (or compile) the kernels before timing
+        _backend('compiled')
+        evaluate(params, mode=111, **random_rows(params, 5, np.random.default_rng(0)))
+        evaluate(params, mode=111, **random_rows(params, 5000, np.random.default_rng(0)))
+    blk = scalar_block_s()
+    nblk = numpy_block_s(args.rows)
+    print(f'units: scalar MF block {blk * 1e9:.0f} ns; numpy MF block {nblk * 1e9:.1f} ns/row '
+          f'over {args.rows} rows')
+    for name in backends:
+        _backend(name)
+        t4 = bench_call_s(params, 4, 300)
+        print(f'[{name:8s}] evaluate, 4 rows: {t4 * 1e6:7.1f} us = {t4 / blk:6.1f} scalar blocks '
+              f'(target <= {TARGETS["evaluate4_blocks"]:g})')
+        for n in (1, 8):
+            t = bench_call_s(params, n, 300)
+            print(f'[{name:8s}] evaluate, {n} rows: {t * 1e6:7.1f} us = {t / blk:6.1f} blocks')
+        te = bench_batch_s(params, args.rows, args.repeat, False)
+        tm = bench_batch_s(params, args.rows, args.repeat, True)
+        print(f'[{name:8s}] batch mode 111, {args.rows} rows: evaluate {te / nblk:6.1f}, '
+              f'mfeval {tm / nblk:6.1f} numpy blocks per row (target <= '
+              f'{TARGETS["batch_blocks_per_row"]:g}); {1e-6 / te:.2f} / {1e-6 / tm:.2f} M rows/s; '
+              f'mfeval/evaluate = {tm / te:.2f}')
+    kernels.set_enabled(None)
+    if have_numba and not args.no_start:
+        first, cached = start_times(args.tir)
+        print(f'compiled start (fresh process, one evaluate, mode 111): first {first:.1f} s '
+              f'(empty kernel cache), cached {cached:.1f} s')
 
 
 if __name__ == '__main__':

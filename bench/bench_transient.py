@@ -1,9 +1,12 @@
-"""Transient benchmark: median time of one ``step`` for 4 wheels per model (issue 3).
+"""Transient benchmark: one ``step`` of 4 wheels per model, as ratios (issues 3, 9).
 
 Every model with and without turn slip, at a realistic operating point (four wheels at
-different speeds and slips), after a warm-up; also the share of the steady-state law
-(``forces_row``) and of the model's own bookkeeping.  Target: contact mass with turn slip,
-4 wheels <= 100 us per step.  Not collected by pytest.
+different speeds and slips), after a warm-up; also the steady-state law alone per wheel
+(``forces_solver``, the path the models use) and the model's own bookkeeping (a frozen law).
+Times are printed in scalar Magic Formula blocks, ``y = D·sin(C·atan(B·x − E·(B·x −
+atan(B·x))))`` on Python floats, timed in the same run (issue 9 target: contact mass + turn
+slip, 4 wheels <= 60 blocks), for the ``python`` and the ``compiled`` (numba) backend.
+The machine may be shared: compare ratios, not microseconds.  Not collected by pytest.
 Run: ``python bench/bench_transient.py [--tir FILE] [--steps N]``.
 """
 
@@ -11,15 +14,23 @@ from __future__ import annotations
 
 import argparse
 import logging
+from pathlib import Path
+import sys
 import time
 
 import numpy as np
 
+from pac2002_ros.model import kernels
 from pac2002_ros.model.modes import Mode
 from pac2002_ros.model.params import read_tir
-from pac2002_ros.model.steady_state import forces_row
+from pac2002_ros.model.steady_state import forces_row, forces_solver
 from pac2002_ros.model.transient import MODELS, TireLaw, WheelState, make_model
 from pac2002_ros.resources import default_tir_path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from bench_steady import scalar_block_s
+
+TARGET_CM_TS_BLOCKS = 60.0
 
 
 def wheel_inputs(params) -> WheelState:
@@ -54,30 +65,43 @@ class _FrozenLaw(TireLaw):
 
 def main() -> None:
     """Run the benchmark and print the numbers."""
-    parser = argparse.ArgumentParser(description=__doc__)
+    parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--tir', default=str(default_tir_path()))
     parser.add_argument('--steps', type=int, default=2000)
     args = parser.parse_args()
     logging.disable(logging.WARNING)
     params = read_tir(args.tir)
     wheel = wheel_inputs(params)
-    print(f'tyre: {args.tir}; 4 wheels; median of {args.steps} steps')
-    for _ in range(10):     # warm up: the per-tyre kernel is compiled after a few calls
-        row = forces_row(params, Mode.transient(True), params.FNOMIN, -0.05, 0.05, 0.0, 0.01,
-                         20.0, 60.0, 0.01)
-    t0 = time.perf_counter()
-    for _ in range(args.steps):
-        forces_row(params, Mode.transient(True), params.FNOMIN, -0.05, 0.05, 0.0, 0.01, 20.0,
-                   60.0, 0.01)
-    law_us = (time.perf_counter() - t0) / args.steps * 1e6
-    print(f'steady-state law (forces_row, turn slip): {law_us:7.1f} us per wheel')
-    print(f'{"model":18s} {"turn slip":>9s} {"step [us]":>10s} {"own [us]":>9s}')
-    for name in MODELS:
-        for ts in (False, True):
-            full = median_step_us(make_model(name, params, 4, turn_slip=ts), wheel, args.steps)
-            own = median_step_us(make_model(name, params, 4, turn_slip=ts,
-                                            law=_FrozenLaw(row)), wheel, args.steps)
-            print(f'{name:18s} {"on" if ts else "off":>9s} {full:10.1f} {own:9.1f}')
+    backends = ['python', 'compiled'] if kernels._numba() is not None else ['python']
+    blk = scalar_block_s()
+    print(f'tyre: {args.tir}; 4 wheels; median of {args.steps} steps; scalar MF block '
+          f'{blk * 1e9:.0f} ns (the unit below; a shared machine adds noise)')
+    M = Mode.transient(True)
+    for name in backends:
+        kernels.set_enabled(name == 'compiled')
+        row = forces_row(params, M, params.FNOMIN, -0.05, 0.05, 0.0, 0.01, 20.0, 60.0, 0.01)
+        solve = forces_solver(params, M)
+        for _ in range(200):
+            solve(params.FNOMIN, -0.05, 0.05, 0.0, 0.01, 20.0, 60.0, 0.01)
+        t0 = time.perf_counter()
+        for _ in range(args.steps):
+            solve(params.FNOMIN, -0.05, 0.05, 0.0, 0.01, 20.0, 60.0, 0.01)
+        law = (time.perf_counter() - t0) / args.steps
+        print(f'[{name}] steady-state law per wheel (forces_solver, turn slip): '
+              f'{law * 1e6:6.1f} us = {law / blk:5.1f} blocks')
+        print(f'[{name}] {"model":18s} {"turn slip":>9s} {"step [us]":>10s} {"blocks":>7s} '
+              f'{"own [us]":>9s}')
+        for mname in MODELS:
+            for ts in (False, True):
+                full = median_step_us(make_model(mname, params, 4, turn_slip=ts), wheel,
+                                      args.steps)
+                own = median_step_us(make_model(mname, params, 4, turn_slip=ts,
+                                                law=_FrozenLaw(row)), wheel, args.steps)
+                note = (f'  (target <= {TARGET_CM_TS_BLOCKS:g} blocks)'
+                        if mname == 'contact_mass' and ts else '')
+                print(f'[{name}] {mname:18s} {"on" if ts else "off":>9s} {full:10.1f} '
+                      f'{full * 1e-6 / blk:7.1f} {own:9.1f}{note}')
+    kernels.set_enabled(None)
 
 
 if __name__ == '__main__':

@@ -897,7 +897,8 @@ def _fuse(fdefs: dict[str, ast.FunctionDef], root: str, P, M, namespace: dict,
         if inliner.count == before:
             break
     ret = fn.body[-1]
-    if (isinstance(ret, ast.Return) and isinstance(ret.value, ast.Call)
+    if ((pick is not None or layout is not None)
+            and isinstance(ret, ast.Return) and isinstance(ret.value, ast.Call)
             and isinstance(ret.value.func, ast.Name) and ret.value.func.id in records
             and not ret.value.keywords):
         ret.value = ast.Tuple(ret.value.args, ast.Load())   # a record result: its fields
