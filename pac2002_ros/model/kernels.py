@@ -391,18 +391,64 @@ def load(spec: KernelSpec) -> ModuleType:
         mod = _LOADED.get(spec)
         if mod is not None:
             return mod
-        source = generate(spec)
-        digest = hashlib.sha256((source + _numba().__version__ + sys.version).encode())
-        stem = f'k_{digest.hexdigest()[:20]}'
-        path = cache_dir() / f'{stem}.py'
-        if not path.exists() or path.read_text() != source:
-            tmp = path.with_suffix(f'.{os.getpid()}.{threading.get_ident()}.tmp')
-            tmp.write_text(source)
-            os.replace(tmp, path)
-        mod = _import(path, f'pac2002_ros._kernels.{stem}')
+        path = _write(spec)
+        mod = _import(path, f'pac2002_ros._kernels.{path.stem}')
         _eager(mod)
         _LOADED[spec] = mod
         return mod
+
+
+_PATHS: dict[KernelSpec, Path] = {}
+
+
+def _write(spec: KernelSpec) -> Path:
+    """Generate the module of ``spec`` into the cache directory (once); return its path."""
+    path = _PATHS.get(spec)
+    if path is not None and path.exists():
+        return path
+    source = generate(spec)
+    digest = hashlib.sha256((source + _numba().__version__ + sys.version).encode())
+    path = cache_dir() / f'k_{digest.hexdigest()[:20]}.py'
+    if not path.exists() or path.read_text() != source:
+        tmp = path.with_suffix(f'.{os.getpid()}.{threading.get_ident()}.tmp')
+        tmp.write_text(source)
+        os.replace(tmp, path)
+    _PATHS[spec] = path
+    return path
+
+
+def prefetch(specs, timeout_s: float = 600.0) -> None:
+    """Compile the kernels of ``specs`` into the disk cache in a child process.
+
+    For a caller whose own threads must keep running (the node): numba's compiler holds the
+    GIL for most of a compilation, so compiling on a background thread of the node would
+    still stall its executor in slices.  After ``prefetch``, :func:`load` in this process
+    is a disk-cache load.  Kernels already loaded here are skipped.
+    """
+    if not available():
+        return
+    paths = [str(_write(s)) for s in specs if s not in _LOADED]
+    if paths:
+        import subprocess
+
+        code = ('import sys; from pac2002_ros.model.kernels import _main; '
+                'sys.exit(_main(sys.argv[1:]))')
+        subprocess.run([sys.executable, '-c', code, *paths],
+                       check=True, timeout=timeout_s, stdout=subprocess.DEVNULL)
+
+
+def transient_specs(params_list, turn_slip: bool, preset: str = 'mfeval') -> list[KernelSpec]:
+    """Return the kernels a transient model of these wheels loads (its law per wheel)."""
+    from pac2002_ros.model.steady_state import _FORCE_IDX
+
+    out = []
+    for P in params_list:
+        use = int(P.USE_MODE)
+        M = Mode.transient(turn_slip or abs(use) == 25, preset).with_use_mode(use)
+        out.append(solve_spec(P, M, True, False, _FORCE_IDX))
+        if M.turn_slip:
+            out.append(solve_spec(P, M, True, True, _FORCE_IDX))
+    return list(dict.fromkeys(out))
 
 
 # --- the kernels the model uses -------------------------------------------------------------
@@ -456,5 +502,13 @@ def clear_memory() -> None:
         _FAST.clear()
 
 
+def _main(paths: list[str]) -> int:
+    """Compile generated module files into the disk cache (the child of :func:`prefetch`)."""
+    for path in paths:
+        _eager(_import(Path(path), f'pac2002_ros._kernels.{Path(path).stem}'))
+    return 0
+
+
 __all__ = ['PARALLEL_N', 'KernelSpec', 'Layout', 'available', 'cache_dir', 'generate',
-           'layout', 'load', 'pack', 'root_kernel', 'steady_kernel', 'structure']
+           'layout', 'load', 'pack', 'prefetch', 'root_kernel', 'steady_kernel', 'structure',
+           'transient_specs']

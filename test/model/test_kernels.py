@@ -179,3 +179,14 @@ def test_generated_source_is_registered(model_backend):
     lines = linecache.getlines(fn.__code__.co_filename)
     assert lines
     assert lines[fn.__code__.co_firstlineno - 1].lstrip().startswith('def ')
+
+
+@pytest.mark.backend('compiled')
+def test_prefetch_fills_the_disk_cache_in_a_child(model_backend, tmp_path, monkeypatch):
+    # the node's way to compile off its process: afterwards, building a model only loads
+    monkeypatch.setenv(kernels.ENV_CACHE, str(tmp_path))
+    p = _params('pac2002_235_60R16')
+    spec = kernels.solve_spec(p, Mode.from_code(111), True, False, steady_state._FORCE_IDX)
+    kernels.prefetch([spec])
+    stem = next(tmp_path.glob('k_*.py')).stem
+    assert any((tmp_path / '__pycache__').glob(f'{stem}.kernel-*.nbi'))
