@@ -87,23 +87,23 @@ _CATEGORIES = ('model', 'publish', 'take', 'timer/glue', 'rclpy', 'C/idle')
 
 
 def _classify(frame) -> str:
-    """Category of the innermost frames of a sampled stack (see the module docstring)."""
-    names = []
+    """Category of a sampled stack: its innermost frame of pac2002_ros or rclpy decides."""
     while frame is not None:
-        names.append((frame.f_code.co_filename, frame.f_code.co_name))
-        frame = frame.f_back
-    for fn, name in names:                                  # innermost first
+        fn, name = frame.f_code.co_filename, frame.f_code.co_name
         if '/pac2002_ros/model/' in fn or '/kernels/k_' in fn:
             return 'model'
-        if 'rclpy' in fn and 'publish' in name:
-            return 'publish'
-        if fn.endswith(('ros_io.py', 'ros_wire.py')) or ('rclpy' in fn and 'take' in name):
-            return 'take'
+        if fn.endswith(('ros_io.py', 'ros_wire.py')):
+            return 'take' if 'parse' in name else 'publish'
+        if '/rclpy/' in fn:
+            if 'publish' in name:
+                return 'publish'
+            if 'take' in name:
+                return 'take'
+            return 'C/idle' if name.startswith(('spin', 'wait', '_spin')) else 'rclpy'
         if '/pac2002_ros/' in fn:
-            return 'timer/glue'
-    inner = names[0][0] if names else ''
-    return 'rclpy' if 'rclpy' in inner and names[0][1] not in ('spin_once', 'spin') \
-        else 'C/idle'
+            return 'C/idle' if name == 'spin' else 'timer/glue'   # node.spin: between callbacks
+        frame = frame.f_back
+    return 'C/idle'
 
 
 def _serve_profiled(out_path: str, node_argv: list[str]) -> int:

@@ -406,6 +406,16 @@ def _write(spec: KernelSpec) -> Path:
     path = _PATHS.get(spec)
     if path is not None and path.exists():
         return path
+    # index by what the source is generated from: a cached start generates nothing
+    key = hashlib.sha256((repr(spec) + _inputs_digest()).encode()).hexdigest()[:24]
+    index = cache_dir() / f'spec_{key}.txt'
+    try:
+        path = cache_dir() / index.read_text().strip()
+        if path.is_file():
+            _PATHS[spec] = path
+            return path
+    except OSError:
+        pass
     source = generate(spec)
     digest = hashlib.sha256((source + _numba().__version__ + sys.version).encode())
     path = cache_dir() / f'k_{digest.hexdigest()[:20]}.py'
@@ -413,8 +423,24 @@ def _write(spec: KernelSpec) -> Path:
         tmp = path.with_suffix(f'.{os.getpid()}.{threading.get_ident()}.tmp')
         tmp.write_text(source)
         os.replace(tmp, path)
+    tmp = index.with_suffix(f'.{os.getpid()}.{threading.get_ident()}.tmp')
+    tmp.write_text(path.name)
+    os.replace(tmp, index)
     _PATHS[spec] = path
     return path
+
+
+@functools.lru_cache(maxsize=1)
+def _inputs_digest() -> str:
+    """Hash of every source a kernel is generated from (formula modules, generator, numba)."""
+    from pac2002_ros.model import keys, modes, params
+
+    mods = [*specialize._functions()[0].values(), specialize, backend, keys, modes, params,
+            sys.modules[__name__]]
+    h = hashlib.sha256((_numba().__version__ + sys.version).encode())
+    for mod in mods:
+        h.update(Path(inspect.getsourcefile(mod)).read_bytes())
+    return h.hexdigest()
 
 
 def prefetch(specs, timeout_s: float = 600.0) -> None:
