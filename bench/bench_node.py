@@ -22,13 +22,12 @@ compiled kernels start from an empty cache: the first start of a machine).
 ``--compare`` (issue 9) runs the node and then the ``--baseline`` node in the same run and
 prints the issue-9 targets as differences to that baseline: node CPU - baseline CPU <= 8 % of
 one core, rate >= 99.5 %, latency p99 <= baseline p99 + 1 ms.  ``--mu-every S`` changes
-``fl.mu`` (all wheels' ``W.mu``) every S seconds through the parameter service during the
-window (road transitions running all the time).  ``--profile`` runs the node under a
-sampling profiler (a thread here, outside node.py, every 2 ms) and prints where the node's
-executor thread spends its wall time: model, publish, take (subscription callbacks and
-message parsing), timer/glue (node.py outside the model), rclpy (its Python) and C/idle (the
-executor's wait and rclpy's C++); the profiler itself costs some CPU, so the CPU figures of a
-profiled run are not the node's.
+``W.mu`` of all wheels every S seconds through the parameter service during the window
+(road transitions running all the time).  ``--profile`` runs the node with its callbacks
+timed from outside (the TireNode methods wrapped at run time in the child; node.py is not
+modified) and prints where the node's CPU goes: model step, publish, timer glue (the timer
+callback minus those two), take/parse (subscription callbacks) and the rest (rclpy's C++
+executor, timer dispatch, DDS, GC); the timing itself costs a little CPU.
 
 ``--baseline`` runs, instead of the tire node, a bare rclpy node with the same topics, QoS,
 executor and 1 kHz timer that publishes the wrenches without any model or node logic (the
@@ -83,56 +82,58 @@ def _parser() -> argparse.ArgumentParser:
     return p
 
 
-_CATEGORIES = ('model', 'publish', 'take', 'timer/glue', 'rclpy', 'C/idle')
-
-
-def _classify(frame) -> str:
-    """Category of a sampled stack: its innermost frame of pac2002_ros or rclpy decides."""
-    while frame is not None:
-        fn, name = frame.f_code.co_filename, frame.f_code.co_name
-        if '/pac2002_ros/model/' in fn or '/kernels/k_' in fn:
-            return 'model'
-        if fn.endswith(('ros_io.py', 'ros_wire.py')):
-            return 'take' if 'parse' in name else 'publish'
-        if '/rclpy/' in fn:
-            if 'publish' in name:
-                return 'publish'
-            if 'take' in name:
-                return 'take'
-            return 'C/idle' if name.startswith(('spin', 'wait', '_spin')) else 'rclpy'
-        if '/pac2002_ros/' in fn:
-            return 'C/idle' if name == 'spin' else 'timer/glue'   # node.spin: between callbacks
-        frame = frame.f_back
-    return 'C/idle'
+_TIMED = {'_on_timer': 'timer', '_step_rows': 'model', '_publish': 'publish'}
+_TAKE = ('_twist_cb', '_load_cb', '_camber_cb', '_deflection_cb')
 
 
 def _serve_profiled(out_path: str, node_argv: list[str]) -> int:
-    """Run the tire node in this process with a sampling thread writing category counts."""
+    """Run the tire node here with its callbacks timed from outside (CPU time of the thread).
+
+    Wraps, on the TireNode class (node.py is not modified), the timer callback, the model
+    step, the publishing and the subscription callbacks (message take + parse + hold) with
+    ``time.thread_time`` counters, written to ``out_path`` as JSON every 500 timer ticks.
+    Methods that do not exist (a renamed node) are skipped.
+    """
+    import functools
     import json
-    import threading
 
     from pac2002_ros import node as tire_node
 
-    main_id = threading.get_ident()
-    counts = dict.fromkeys(_CATEGORIES, 0)
-    stop = threading.Event()
+    cpu = dict.fromkeys((*_TIMED.values(), 'take'), 0.0)
+    calls = {'ticks': 0}
+    clock = time.thread_time
 
-    def sample() -> None:
-        last = time.monotonic()
-        while not stop.wait(0.002):
-            frame = sys._current_frames().get(main_id)
-            if frame is not None:
-                counts[_classify(frame)] += 1
-            if time.monotonic() - last > 0.5:
-                last = time.monotonic()
-                Path(out_path).write_text(json.dumps(counts))
+    def timed(fn, key):
+        @functools.wraps(fn)
+        def wrapper(*a, **k):
+            t0 = clock()
+            try:
+                return fn(*a, **k)
+            finally:
+                cpu[key] += clock() - t0
+                if key == 'timer':
+                    calls['ticks'] += 1
+                    if calls['ticks'] % 500 == 0:
+                        Path(out_path).write_text(json.dumps({**cpu, **calls}))
+        return wrapper
 
-    threading.Thread(target=sample, daemon=True).start()
+    def timed_factory(factory):
+        @functools.wraps(factory)
+        def make(self, *a, **k):
+            return timed(factory(self, *a, **k), 'take')
+        return make
+
+    cls = tire_node.TireNode
+    for name, key in _TIMED.items():
+        if hasattr(cls, name):
+            setattr(cls, name, timed(getattr(cls, name), key))
+    for name in _TAKE:
+        if hasattr(cls, name):
+            setattr(cls, name, timed_factory(getattr(cls, name)))
     try:
         return tire_node.main(['tire_node', *node_argv])
     finally:
-        stop.set()
-        Path(out_path).write_text(json.dumps(counts))
+        Path(out_path).write_text(json.dumps({**cpu, **calls}))
 
 
 def _serve_baseline(rate_hz: float) -> int:
@@ -343,22 +344,30 @@ def _measure(args: argparse.Namespace) -> dict:
     if args.mu_every > 0.0 and not args.baseline:
         print(f'  W.mu changes    {state.get("mu_changes", 0):9d}  (every {args.mu_every:g} s)')
     if args.profile:
-        _print_profile(args.profile_out)
+        _print_profile(args.profile_out, 0.0, res.get('cpu', 0.0), args.rate_hz)
     tmp.cleanup()
     return res
 
 
-def _print_profile(path: str) -> None:
+def _print_profile(path: str, wall_s: float, cpu_pct: float, rate_hz: float) -> None:
     import json
 
     try:
-        counts = json.loads(Path(path).read_text())
+        c = json.loads(Path(path).read_text())
     except (OSError, ValueError):
-        print('  profile         (no samples written)')
+        print('  where           (no profile written)')
         return
-    total = sum(counts.values()) or 1
-    shares = '  '.join(f'{k} {100.0 * counts[k] / total:.1f} %' for k in _CATEGORIES)
-    print(f'  where (wall time of the executor thread, {total} samples): {shares}')
+    ticks = c.get('ticks', 0) or 1
+    span = ticks / rate_hz if wall_s <= 0 else wall_s
+    glue = c['timer'] - c['model'] - c['publish']
+
+    def pct(x: float) -> str:
+        return f'{100.0 * x / span:5.1f} %'
+    rest = cpu_pct - 100.0 * (c['timer'] + c['take']) / span
+    print(f'  where (CPU, % of one core, over {ticks} timer ticks): model {pct(c["model"])}, '
+          f'publish {pct(c["publish"])}, timer glue {pct(glue)}, take/parse '
+          f'{pct(c["take"])}, rest (rclpy C++, executor, DDS, GC) {rest:5.1f} %; '
+          f'model per tick {1e6 * c["model"] / ticks:.1f} us')
 
 
 def _compare(node: dict, base: dict) -> int:
