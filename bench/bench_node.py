@@ -113,6 +113,8 @@ def _serve_profiled(out_path: str, node_argv: list[str]) -> int:
                 cpu[key] += clock() - t0
                 if key == 'timer':
                     calls['ticks'] += 1
+                    calls.setdefault('t_first', time.monotonic())
+                    calls['t_last'] = time.monotonic()
                     if calls['ticks'] % 500 == 0:
                         Path(out_path).write_text(json.dumps({**cpu, **calls}))
         return wrapper
@@ -344,12 +346,12 @@ def _measure(args: argparse.Namespace) -> dict:
     if args.mu_every > 0.0 and not args.baseline:
         print(f'  W.mu changes    {state.get("mu_changes", 0):9d}  (every {args.mu_every:g} s)')
     if args.profile:
-        _print_profile(args.profile_out, 0.0, res.get('cpu', 0.0), args.rate_hz)
+        _print_profile(args.profile_out, res.get('cpu', 0.0), args.rate_hz)
     tmp.cleanup()
     return res
 
 
-def _print_profile(path: str, wall_s: float, cpu_pct: float, rate_hz: float) -> None:
+def _print_profile(path: str, cpu_pct: float, rate_hz: float) -> None:
     import json
 
     try:
@@ -358,13 +360,14 @@ def _print_profile(path: str, wall_s: float, cpu_pct: float, rate_hz: float) -> 
         print('  where           (no profile written)')
         return
     ticks = c.get('ticks', 0) or 1
-    span = ticks / rate_hz if wall_s <= 0 else wall_s
+    span = c.get('t_last', 0.0) - c.get('t_first', 0.0)
+    span = span if span > 0.0 else ticks / rate_hz
     glue = c['timer'] - c['model'] - c['publish']
 
     def pct(x: float) -> str:
         return f'{100.0 * x / span:5.1f} %'
     rest = cpu_pct - 100.0 * (c['timer'] + c['take']) / span
-    print(f'  where (CPU, % of one core, over {ticks} timer ticks): model {pct(c["model"])}, '
+    print(f'  where (CPU, % of one core, {ticks} timer ticks in {span:.1f} s): model {pct(c["model"])}, '
           f'publish {pct(c["publish"])}, timer glue {pct(glue)}, take/parse '
           f'{pct(c["take"])}, rest (rclpy C++, executor, DDS, GC) {rest:5.1f} %; '
           f'model per tick {1e6 * c["model"] / ticks:.1f} us')
