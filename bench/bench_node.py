@@ -367,7 +367,8 @@ def _print_profile(path: str, cpu_pct: float, rate_hz: float) -> None:
     def pct(x: float) -> str:
         return f'{100.0 * x / span:5.1f} %'
     rest = cpu_pct - 100.0 * (c['timer'] + c['take']) / span
-    print(f'  where (CPU, % of one core, {ticks} timer ticks in {span:.1f} s): model {pct(c["model"])}, '
+    print(f'  where (CPU, % of one core, {ticks} timer ticks in {span:.1f} s): '
+          f'model {pct(c["model"])}, '
           f'publish {pct(c["publish"])}, timer glue {pct(glue)}, take/parse '
           f'{pct(c["take"])}, rest (rclpy C++, executor, DDS, GC) {rest:5.1f} %; '
           f'model per tick {1e6 * c["model"] / ticks:.1f} us')
