@@ -362,9 +362,13 @@ def _import(path: Path, name: str) -> ModuleType:
     return mod
 
 
-def _eager(mod: ModuleType) -> None:
-    """Compile (or load from the disk cache) every function of ``mod`` for its signatures."""
-    for fname in ('kernel', 'batch', 'batch_par'):
+def _eager(mod: ModuleType, names: tuple[str, ...] = ('kernel', 'batch')) -> None:
+    """Compile (or load from the disk cache) functions of ``mod`` for their signatures.
+
+    ``batch_par`` (the parallel row loop) is compiled on first use (:func:`parallel`): only
+    long batches need it, and its compilation is the slowest.
+    """
+    for fname in names:
         if not hasattr(mod, fname):
             continue
         sig = mod.SIGNATURES['batch' if fname.startswith('batch') else fname]
@@ -396,6 +400,16 @@ def load(spec: KernelSpec) -> ModuleType:
         _eager(mod)
         _LOADED[spec] = mod
         return mod
+
+
+def parallel(mod: ModuleType):
+    """Return the parallel row loop ``batch_par`` of a loaded module, compiled on first use."""
+    disp = mod.batch_par
+    if not disp.signatures:
+        with _LOCK:
+            if not disp.signatures:
+                _eager(mod, ('batch_par',))
+    return disp
 
 
 _PATHS: dict[KernelSpec, Path] = {}

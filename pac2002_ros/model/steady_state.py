@@ -274,7 +274,8 @@ def _rows_compiled(params, M: Mode, cols: Array, omega_given: bool, phi) -> Arra
     if phi is not None:
         X = np.concatenate((X, np.asarray(phi, dtype=float).reshape(1, n)))
     out = np.empty((_NCOL, n))
-    (mod.batch_par if n >= kernels.PARALLEL_N else mod.batch)(X, kernels.pack(params), out)
+    (kernels.parallel(mod) if n >= kernels.PARALLEL_N else mod.batch)(X, kernels.pack(params),
+                                                                       out)
     return out
 
 

@@ -190,3 +190,16 @@ def test_prefetch_fills_the_disk_cache_in_a_child(model_backend, tmp_path, monke
     kernels.prefetch([spec])
     stem = next(tmp_path.glob('k_*.py')).stem
     assert any((tmp_path / '__pycache__').glob(f'{stem}.kernel-*.nbi'))
+
+
+@needs_numba
+@pytest.mark.backend('python')
+def test_parallel_batch_identical(model_backend):
+    # the prange row loop (N >= PARALLEL_N) against the numpy batch of the Python path
+    p = _params('pac2002_235_60R16')
+    rows = _inputs(p, kernels.PARALLEL_N + 17, seed=11)
+    ref, got = _both(lambda: steady_state.evaluate(p, mode=111, **rows).as_array())
+    _close(ref, got, 'parallel batch')
+    ref, got = _both(lambda: steady_state.forces(p, omega=np.full(rows['Vx'].size, 40.0),
+                                                 mode=Mode.transient(False), **rows))
+    _close(ref, got, 'parallel forces')
