@@ -477,6 +477,16 @@ def prefetch(specs, timeout_s: float = 600.0) -> None:
                        check=True, timeout=timeout_s, stdout=subprocess.DEVNULL)
 
 
+def ready(specs) -> bool:
+    """Whether every kernel of ``specs`` is loaded in this process (True without numba).
+
+    A caller that must not compile on its thread (the node's executor) can check
+    ``ready(transient_specs([P], ...))`` before ``model.set_params(i, P)``; if False, build
+    off the thread (:func:`prefetch`, then :func:`load` / a new model) and swap when done.
+    """
+    return not available() or all(s in _LOADED for s in specs)
+
+
 def transient_specs(params_list, turn_slip: bool, preset: str = 'mfeval') -> list[KernelSpec]:
     """Return the kernels a transient model of these wheels loads (its law per wheel)."""
     from pac2002_ros.model.steady_state import _FORCE_IDX
@@ -550,5 +560,5 @@ def _main(paths: list[str]) -> int:
 
 
 __all__ = ['PARALLEL_N', 'KernelSpec', 'Layout', 'available', 'cache_dir', 'generate',
-           'layout', 'load', 'pack', 'prefetch', 'root_kernel', 'steady_kernel', 'structure',
-           'transient_specs']
+           'layout', 'load', 'pack', 'prefetch', 'ready', 'root_kernel', 'steady_kernel',
+           'structure', 'transient_specs']

@@ -283,16 +283,19 @@ def _propagate(fn: ast.FunctionDef) -> bool:
     consts = {}
     for st in fn.body:
         if (isinstance(st, ast.Assign) and len(st.targets) == 1
-                and isinstance(st.targets[0], ast.Name) and stores[st.targets[0].id] == 1
-                and _value(st.value) is not None):
-            consts[st.targets[0].id] = _value(st.value)
+                and isinstance(st.targets[0], ast.Name) and stores[st.targets[0].id] == 1):
+            if _value(st.value) is not None:
+                consts[st.targets[0].id] = _value(st.value)
+            elif isinstance(st.value, ast.Constant) and isinstance(st.value.value, bool):
+                consts[st.targets[0].id] = st.value.value              # a bound flag
     if not consts:
         return False
 
     class _Sub(ast.NodeTransformer):
         def visit_Name(self, node):
             if isinstance(node.ctx, ast.Load) and node.id in consts:
-                return _const(consts[node.id])
+                v = consts[node.id]
+                return ast.Constant(v) if isinstance(v, bool) else _const(v)
             return node
 
     _Sub().visit(fn)

@@ -185,11 +185,20 @@ def test_generated_source_is_registered(model_backend):
 def test_prefetch_fills_the_disk_cache_in_a_child(model_backend, tmp_path, monkeypatch):
     # the node's way to compile off its process: afterwards, building a model only loads
     monkeypatch.setenv(kernels.ENV_CACHE, str(tmp_path))
-    p = _params('pac2002_235_60R16')
-    spec = kernels.solve_spec(p, Mode.from_code(111), True, False, steady_state._FORCE_IDX)
+    # Q_V1 != 0 (structural: the E23 iteration is compiled in) makes the spec new here
+    p = dataclasses.replace(_params('pac2002_235_60R16'), Q_V1=2e-3)
+    M = Mode.from_code(111)
+    spec = kernels.solve_spec(p, M, False, False, steady_state._FORCE_IDX)
+    assert not kernels.ready([spec])
     kernels.prefetch([spec])
+    assert not kernels.ready([spec])           # compiled on disk, not yet loaded here
+    kernels.load(spec)
+    assert kernels.ready([spec])
     stem = next(tmp_path.glob('k_*.py')).stem
     assert any((tmp_path / '__pycache__').glob(f'{stem}.kernel-*.nbi'))
+    row = (p.FNOMIN, 0.1, 0.05, 0.01, 0.0, 20.0, None)      # omega estimated by E23
+    ref, got = _both(lambda: steady_state.forces_row(p, M, *row))
+    _close(ref, got, 'Q_V1 != 0')
 
 
 @needs_numba
