@@ -1,16 +1,44 @@
-"""Every model test runs on both paths: pure Python and the compiled kernels (issue 9).
+"""Shared helpers of the model tests, and both backends for every model test (issue 9).
 
-The ``compiled`` leg exists when numba is installed (extra ``fast``) and PAC2002_NO_NUMBA is
+Tyres: the tyre files, each shared tyre as a fixture.
+
+Backends: every model test runs on both paths, pure Python and the compiled kernels.  The
+``compiled`` leg exists when numba is installed (extra ``fast``) and PAC2002_NO_NUMBA is
 unset; kernels compile once per machine (disk cache, ``kernels.cache_dir()``), so a second
 session only loads them.  ``@pytest.mark.backend('python')`` runs a test on one path only
 (e.g. one that compares both paths itself).
 """
 
+import functools
+import logging
+from pathlib import Path
+
 import pytest
 
 from pac2002_ros.model import kernels
+from pac2002_ros.model.params import read_tir
 
+TIR = Path(__file__).resolve().parents[1] / 'data' / 'tir'
+TIRES = ('pac2002_235_60R16', 'HMMWV_Pac02Tire')
 BACKENDS = ['python', 'compiled'] if kernels.available() else ['python']
+
+
+@functools.cache
+def tire(name: str):
+    logging.getLogger('pac2002_ros').setLevel(logging.ERROR)
+    return read_tir(TIR / f'{name}.tir')
+
+
+@pytest.fixture(params=TIRES)
+def params(request):
+    """Each shared tyre in turn."""
+    return tire(request.param)
+
+
+@pytest.fixture
+def load_tire():
+    """Function name -> TireParams (cached)."""
+    return tire
 
 
 def pytest_configure(config):
