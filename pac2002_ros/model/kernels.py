@@ -55,7 +55,8 @@ PARALLEL_N = 4096   # rows from which the batch loop runs in parallel (prange, a
 _JIT = "njit(cache=True, error_model='numpy', nogil=True"
 # backend helpers the kernels call: their plain-float source is compiled as it is
 _HELPERS = ('div', 'fmax', 'fmin', 'clip', 'sgn', 'sgnp', 'cos_atan', 'log10', 'sqrt', 'acos')
-_AS_MATH = {'sin': 'sin', 'cos': 'cos', 'tan': 'tan', 'atan': 'atan', 'atan2': 'atan2', 'exp': 'exp'}
+_AS_MATH = {'sin': 'sin', 'cos': 'cos', 'tan': 'tan', 'atan': 'atan', 'atan2': 'atan2',
+            'exp': 'exp'}
 
 
 @functools.lru_cache(maxsize=1)
