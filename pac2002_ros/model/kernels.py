@@ -159,7 +159,7 @@ def pack(P) -> np.ndarray:
         return hit[1]
     L = layout()
     arr = np.empty(L.size)
-    arr[:len(L.names)] = [getattr(P, n) for n in L.names]
+    arr[:len(L.names)] = _getter()(P)
     qa1, qa2 = extras.q_a(P)                                            # E113
     arr[L.derived['q_a'][0]], arr[L.derived['q_a'][1]] = qa1, qa2
     arr[L.derived['q_fz1'][0]] = extras.q_fz1(P)                        # E115
@@ -167,6 +167,13 @@ def pack(P) -> np.ndarray:
         _PACKED.clear()
     _PACKED[id(P)] = (P, arr)
     return arr
+
+
+@functools.lru_cache(maxsize=1)
+def _getter():
+    import operator
+
+    return operator.attrgetter(*layout().names)
 
 
 def structure(P) -> tuple:

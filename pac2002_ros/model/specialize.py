@@ -930,10 +930,17 @@ _BY_ID: dict[tuple, list] = {}   # (id(P), id(M), pick, root) -> [P, kernel | No
 _BY_STRUCTURE: dict[tuple, object] = {}   # (non-scaling values, M, pick, root) -> kernel
 
 
+_GETTERS: dict[type, operator.attrgetter] = {}
+
+
 def _structure(P) -> tuple:
     """Return the parameter values a kernel depends on (all but the scaling factors)."""
-    return tuple(getattr(P, f) for f in P.__dataclass_fields__ if f not in _KEEP
-                 and f not in ('source', 'warnings', 'defaults_used', 'extra'))
+    get = _GETTERS.get(type(P))
+    if get is None:
+        get = _GETTERS[type(P)] = operator.attrgetter(*(
+            f for f in P.__dataclass_fields__ if f not in _KEEP
+            and f not in ('source', 'warnings', 'defaults_used', 'extra')))
+    return get(P)      # one C call (the node builds candidate models on every W.mu change)
 
 
 def kernel(P, M, pick: tuple[int, ...] | None = None, root: str = 'steady_state._solve'):
