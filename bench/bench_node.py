@@ -1,7 +1,8 @@
 """Benchmark of the tire node: 4 wheels at 1 kHz over real DDS, fed by a publisher.
 
 Starts ``python -m pac2002_ros.node`` in a child process (its own CPU account), feeds it from
-this process (W/twist and W/load of every wheel at ``--feed-hz``) and records the wrenches.
+this process (W/twist, W/load and W/camber of every wheel at ``--feed-hz``) and records the
+wrenches.
 Prints, over the measuring window (after ``--warmup``):
 
 * achieved step rate: wrenches per second of wheel ``fl`` / rate_hz (the node publishes one
@@ -251,6 +252,9 @@ def _measure(args: argparse.Namespace) -> dict:
     twist_pubs = [node.create_publisher(TwistStamped, f'{w}/twist', qos_profile_sensor_data)
                   for w in WHEELS]
     load_pubs = [node.create_publisher(Float64, f'{w}/load', 10) for w in WHEELS]
+    camber_pubs = [node.create_publisher(Float64, f'{w}/camber', 10) for w in WHEELS]
+    camber = Float64()
+    camber.data = 0.01
     sent: dict[float, float] = {}      # Fz value -> publish time (wheel fl)
     stamps: list[int] = []             # wrench stamps of wheel fl [ns]
     arrivals: list[float] = []         # their arrival times here [s]
@@ -268,6 +272,8 @@ def _measure(args: argparse.Namespace) -> dict:
         twist.header.stamp = node.get_clock().now().to_msg()
         for p in twist_pubs:
             p.publish(twist)
+        for p in camber_pubs:
+            p.publish(camber)
         load.data = fz
         t = time.perf_counter()
         for p in load_pubs:
