@@ -164,6 +164,8 @@ def _serve_baseline(rate_hz: float) -> int:
                                  ros_io.INPUT_QOS, raw=True)
         node.create_subscription(ros_io.Float64, f'{w}/load', on_load(i), ros_io.INPUT_QOS,
                                  raw=True)
+        node.create_subscription(ros_io.Float64, f'{w}/camber', ros_io.parse_float64,
+                                 ros_io.INPUT_QOS, raw=True)
 
     def tick() -> None:
         sec, nsec = divmod(node.get_clock().now().nanoseconds, 1_000_000_000)
