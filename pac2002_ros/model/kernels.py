@@ -228,8 +228,8 @@ def _helper_source(name: str) -> str:
 def generate(spec: KernelSpec) -> str:
     """Source of the kernel module of ``spec``: ``kernel``, and without a pick the row loops.
 
-    ``batch(X, P, out)`` (serial) and ``batch_par`` (prange over rows) evaluate the rows of
-    X (inputs, N) into out (outputs, N).
+    ``batch(X, P, out)`` (serial) and ``batch_par`` (prange over rows) evaluate the columns
+    of X (inputs, N) into the rows of out (N, outputs): one row of outputs written at once.
     """
     bind = {k: (specialize.GIVEN if v == 'given' else v) for k, v in spec.bind}
     module, namespace, ambiguous, name = specialize._generate(
@@ -283,12 +283,12 @@ def generate(spec: KernelSpec) -> str:
     nin = len(spec.inputs)
     arg_sig = ', '.join(['float64[::1]'] + ['float64'] * nin)
     rows = ', '.join(f'X[{j}, i]' for j in range(nin))
-    stores = '\n'.join(f'        out[{j}, i] = r[{j}]' for j in range(n_out))
+    stores = '\n'.join(f'        out[i, {j}] = r[{j}]' for j in range(n_out))
     batch_sig = "'(float64[:, ::1], float64[::1], float64[:, ::1])'"
     batch = [
         f'@{_JIT})',
         'def batch(X, P, out):',
-        '    """Rows i of X (N_IN, N) -> columns i of out (N_OUT, N), serial."""',
+        '    """Columns i of X (N_IN, N) -> rows i of out (N, N_OUT), serial."""',
         '    for i in range(X.shape[1]):',
         f'        r = kernel(P, {rows})',
         stores,
@@ -533,8 +533,8 @@ def steady_kernel(P, M: Mode, omega_given: bool, phi_given: bool = False,
 
     ``module.kernel(pack(P), Fz, kappa, alpha, gamma, phit, Vx, p[, omega][, phi])`` returns
     the outputs of ``steady_state._solve`` (``pick``: those indices) for one row;
-    ``module.batch(X, pack(P), out)`` / ``batch_par`` evaluate rows of X (inputs, N) into
-    out (outputs, N).
+    ``module.batch(X, pack(P), out)`` / :func:`parallel` evaluate the columns of X
+    (inputs, N) into the rows of out (N, outputs).
     """
     key = (id(M), omega_given, phi_given, pick, *(getattr(P, n) for n in _fixed_names()))
     hit = _FAST.get(key)

@@ -273,10 +273,10 @@ def _rows_compiled(params, M: Mode, cols: Array, omega_given: bool, phi) -> Arra
     X = cols if omega_given else cols[:7]
     if phi is not None:
         X = np.concatenate((X, np.asarray(phi, dtype=float).reshape(1, n)))
-    out = np.empty((_NCOL, n))
+    out = np.empty((n, _NCOL))              # row-major: each row's outputs written at once
     (kernels.parallel(mod) if n >= kernels.PARALLEL_N else mod.batch)(X, kernels.pack(params),
                                                                        out)
-    return out
+    return out.T                            # the (34, N) view of _rows
 
 
 def _rows(params, M: Mode, cols: Array, omega_given: bool, phi) -> Array:
