@@ -16,10 +16,22 @@ The generated source is written to a cache directory (``$PAC2002_CACHE_DIR``, el
 ``$XDG_CACHE_HOME/pac2002_ros/kernels`` or ``~/.cache/pac2002_ros/kernels``) as
 ``k_<hash>.py``, keyed by a hash of the source and the numba version, and imported from
 there; numba caches the machine code next to it (``__pycache__``, ``cache=True``), so a
-second process compiles nothing.  Signatures are given explicitly (eager compilation):
-importing a kernel module compiles or loads everything it contains, and a call with other
-argument types fails instead of compiling on the caller's thread.  Building a kernel is
-thread-safe and may run on a background thread (see :func:`steady_kernel`).
+second process compiles nothing; the cache is also indexed by a hash of everything the
+source is generated from, so a cached start generates no source either.  Signatures are
+given explicitly (eager compilation): :func:`load` compiles or loads ``kernel`` and the serial
+row loop at once (the parallel loop on its first long batch, :func:`parallel`), and a call
+with other argument types fails instead of compiling on the caller's thread.  Loading is
+thread-safe; :func:`prefetch` compiles in a child process (numba holds the GIL while it
+compiles), :func:`ready` tells whether a set of kernels is loaded.
+
+API for a caller that must not compile on its own thread (the node's executor)::
+
+    specs = kernels.transient_specs(params_list, turn_slip, preset)
+    kernels.prefetch(specs)             # background thread: compiles in a child process
+    model = make_model(name, params_list, n, turn_slip=..., preset=...)   # loads only
+    # executor thread, live scaling.* / W.mu (same USE_MODE): data, never a compile
+    if kernels.ready(kernels.transient_specs([P_new], turn_slip, preset)):
+        model.set_params(i, P_new)
 
 Semantics: IEEE arithmetic (``error_model='numpy'``: x/0 = ±Inf, sqrt(-1) = NaN), i.e. the
 numpy backend's, which the plain-float path falls back to on an overflow; callers sanitise
