@@ -49,9 +49,9 @@ def pytest_generate_tests(metafunc):
     if 'model_backend' in metafunc.fixturenames:
         mark = metafunc.definition.get_closest_marker('backend')
         names = [n for n in BACKENDS if mark is None or n in mark.args]
-        metafunc.parametrize('model_backend', names or [pytest.param(
-            mark.args[0], marks=pytest.mark.skip(reason='compiled path off (no numba, or PAC2002_NO_NUMBA)'))],
-            indirect=True)
+        off = pytest.mark.skip(reason='compiled path off (no numba, or PAC2002_NO_NUMBA)')
+        metafunc.parametrize('model_backend', names or [pytest.param(mark.args[0], marks=off)],
+                             indirect=True)
 
 
 @pytest.fixture(autouse=True)
