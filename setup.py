@@ -75,6 +75,8 @@ setup(
         ],
         # the closed-loop reference vehicle (vehicle_sim, test/vehicle)
         'sim': ['mujoco>=3.2', 'pyyaml'],
+        # Compiled (numba) per-step and batch kernels; without it the pure-Python path runs.
+        'fast': ['numba>=0.59'],
         'test': TEST_REQUIRES,
         'dev': TEST_REQUIRES,
     },

@@ -1,4 +1,13 @@
-"""Shared helpers of the model tests: the tyre files, each shared tyre as a fixture."""
+"""Shared helpers of the model tests, and both backends for every model test (issue 9).
+
+Tyres: the tyre files, each shared tyre as a fixture.
+
+Backends: every model test runs on both paths, pure Python and the compiled kernels.  The
+``compiled`` leg exists when numba is installed (extra ``fast``) and PAC2002_NO_NUMBA is
+unset; kernels compile once per machine (disk cache, ``kernels.cache_dir()``), so a second
+session only loads them.  ``@pytest.mark.backend('python')`` runs a test on one path only
+(e.g. one that compares both paths itself).
+"""
 
 import functools
 import logging
@@ -6,10 +15,12 @@ from pathlib import Path
 
 import pytest
 
+from pac2002_ros.model import kernels
 from pac2002_ros.model.params import read_tir
 
 TIR = Path(__file__).resolve().parents[1] / 'data' / 'tir'
 TIRES = ('pac2002_235_60R16', 'HMMWV_Pac02Tire')
+BACKENDS = ['python', 'compiled'] if kernels.available() else ['python']
 
 
 @functools.cache
@@ -28,3 +39,24 @@ def params(request):
 def load_tire():
     """Function name -> TireParams (cached)."""
     return tire
+
+
+def pytest_configure(config):
+    config.addinivalue_line('markers', 'backend(name): run a model test on one backend only')
+
+
+def pytest_generate_tests(metafunc):
+    if 'model_backend' in metafunc.fixturenames:
+        mark = metafunc.definition.get_closest_marker('backend')
+        names = [n for n in BACKENDS if mark is None or n in mark.args]
+        off = pytest.mark.skip(reason='compiled path off (no numba, or PAC2002_NO_NUMBA)')
+        metafunc.parametrize('model_backend', names or [pytest.param(mark.args[0], marks=off)],
+                             indirect=True)
+
+
+@pytest.fixture(autouse=True)
+def model_backend(request):
+    """Run the test with the compiled kernels on or off; yields the backend's name."""
+    prev = kernels.set_enabled(request.param == 'compiled')
+    yield request.param
+    kernels.set_enabled(prev)
