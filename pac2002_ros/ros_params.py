@@ -17,7 +17,6 @@ from collections.abc import Iterable, Mapping, Sequence
 import dataclasses
 from dataclasses import dataclass
 import math
-import os
 from pathlib import Path
 import re
 from types import MappingProxyType
@@ -206,17 +205,10 @@ def resolve_tir(value: str) -> Path:
     """
     from pac2002_ros import resources
 
-    if value == '':
-        return resources.default_tir_path()
-    path = Path(os.path.expanduser(value))
-    if path.is_file():
-        return path
-    if path.name == value:
-        try:
-            return resources.tir_path(value)
-        except (FileNotFoundError, ValueError):
-            pass
-    raise ParamError(TIR_FILE, value, 'no such file (neither a path nor a packaged tire)')
+    try:
+        return resources.resolve_tir(value)
+    except (FileNotFoundError, ValueError) as err:
+        raise ParamError(TIR_FILE, value, str(err)) from err
 
 
 def load_tire(value: str) -> tuple[Path, TireParams]:
@@ -416,6 +408,23 @@ def _spec_of(cfg: NodeConfig, name: str) -> tuple[Spec | None, int]:
     return None, -1
 
 
+def _settable_spec(cfg: NodeConfig, p: Parameter) -> tuple[Spec | None, int]:
+    """Return the Spec (and wheel index) a set request may change; None: not ours.
+
+    Raises ParamError for read-only parameters and for undeclaring one.
+    """
+    if p.name == WHEELS:
+        raise ParamError(WHEELS, p.value, 'read-only (set it at startup)')
+    spec, i = _spec_of(cfg, p.name)
+    if spec is None:
+        return None, i
+    if spec.read_only:
+        raise ParamError(p.name, p.value, 'read-only (set it at startup)')
+    if p.type_ == Parameter.Type.NOT_SET:
+        raise ParamError(p.name, p.value, 'cannot be undeclared')
+    return spec, i
+
+
 def apply(cfg: NodeConfig, parameters: Iterable[Parameter]) -> NodeConfig:
     """Return the candidate config after a batch of parameter changes (nothing is modified).
 
@@ -446,15 +455,9 @@ def apply(cfg: NodeConfig, parameters: Iterable[Parameter]) -> NodeConfig:
     touched = False
     for p in parameters:
         value = p.value
-        if p.name == WHEELS:
-            raise ParamError(WHEELS, value, 'read-only (set it at startup)')
-        spec, i = _spec_of(cfg, p.name)
+        spec, i = _settable_spec(cfg, p)
         if spec is None:
             continue
-        if spec.read_only:
-            raise ParamError(p.name, value, 'read-only (set it at startup)')
-        if p.type_ == Parameter.Type.NOT_SET:
-            raise ParamError(p.name, value, 'cannot be undeclared')
         touched = True
         if p.name.startswith(SCALING_PREFIX):
             name = p.name[len(SCALING_PREFIX):]
@@ -578,15 +581,9 @@ def precheck(cfg: NodeConfig, parameters: Iterable[Parameter]) -> None:
     """
     for p in parameters:
         value = p.value
-        if p.name == WHEELS:
-            raise ParamError(WHEELS, value, 'read-only (set it at startup)')
-        spec, _ = _spec_of(cfg, p.name)
+        spec, _ = _settable_spec(cfg, p)
         if spec is None:
             continue
-        if spec.read_only:
-            raise ParamError(p.name, value, 'read-only (set it at startup)')
-        if p.type_ == Parameter.Type.NOT_SET:
-            raise ParamError(p.name, value, 'cannot be undeclared')
         if p.name.startswith(SCALING_PREFIX):
             try:
                 check_scaling(p.name[len(SCALING_PREFIX):], value)
