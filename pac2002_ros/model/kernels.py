@@ -564,14 +564,6 @@ def root_kernel(P, M: Mode, root: str, inputs: tuple[str, ...]) -> ModuleType:
     return load(KernelSpec(root, M, inputs, (), None, structure(P)))
 
 
-def clear_memory() -> None:
-    """Forget the kernels loaded in this process (the disk cache stays); for tests."""
-    with _LOCK:
-        _LOADED.clear()
-        _PACKED.clear()
-        _FAST.clear()
-
-
 def _main(paths: list[str]) -> int:
     """Compile generated module files into the disk cache (the child of :func:`prefetch`)."""
     for path in paths:

@@ -14,9 +14,9 @@ WINDOW_S = 3.0
 def _no_gc_pauses():
     """Keep full garbage collections of the long test process out of the timed windows.
 
-    Late in the suite a gen-2 collection can stall the process for tens of ms, longer than
-    the node's MAX_BURST of steps, and the node then publishes only the last wrench of the
-    burst (by design); the rate tests measure the node, not the test process's heap.
+    Late in the suite a gen-2 collection can stall the process for tens of ms; the node then
+    catches up in one burst, and a stall longer than max_catchup is clamped (only its last
+    wrench published, by design); the rate tests measure the node, not the test process's heap.
     """
     gc.collect()
     gc.freeze()
