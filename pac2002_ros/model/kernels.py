@@ -26,12 +26,16 @@ compiles), :func:`ready` tells whether a set of kernels is loaded.
 
 API for a caller that must not compile on its own thread (the node's executor)::
 
-    specs = kernels.transient_specs(params_list, turn_slip, preset)
+    specs = kernels.transient_specs(params_list, turn_slip, preset, model=name)
     kernels.prefetch(specs)             # background thread: compiles in a child process
     model = make_model(name, params_list, n, turn_slip=..., preset=...)   # loads only
     # executor thread, live scaling.* / W.mu (same USE_MODE): data, never a compile
     if kernels.ready(kernels.transient_specs([P_new], turn_slip, preset)):
         model.set_params(i, P_new)
+
+The transient models' whole step (all wheels in one call) is generated the same way, from
+the per-wheel step functions of ``model/transient/`` (``transient/compiled.py``,
+:class:`~pac2002_ros.model.transient.compiled.StepSpec`), and cached here too.
 
 Semantics: IEEE arithmetic (``error_model='numpy'``: x/0 = ±Inf, sqrt(-1) = NaN), i.e. the
 numpy backend's, which the plain-float path falls back to on an overflow; callers sanitise
@@ -237,27 +241,28 @@ def _helper_source(name: str) -> str:
     return f'@{_JIT}, inline="always")\n' + ast.unparse(fdef)
 
 
-def generate(spec: KernelSpec) -> str:
-    """Source of the kernel module of ``spec``: ``kernel``, and without a pick the row loops.
+def kernel_function(spec: KernelSpec, name: str = 'kernel') -> tuple[ast.FunctionDef, set[str]]:
+    """Return the fused function of ``spec`` named ``name`` and the backend helpers it calls.
 
-    ``batch(X, P, out)`` (serial) and ``batch_par`` (prange over rows) evaluate the columns
-    of X (inputs, N) into the rows of out (N, outputs): one row of outputs written at once.
+    Its arguments are ``(P, *spec.inputs)``, or ``spec.inputs`` alone when the root takes no
+    parameters (e.g. ``turn_slip.spin_bracket``).
     """
     bind = {k: (specialize.GIVEN if v == 'given' else v) for k, v in spec.bind}
-    module, namespace, ambiguous, name = specialize._generate(
+    module, namespace, ambiguous, fname = specialize._generate(
         _Fixed(spec.structure), spec.mode, spec.pick, spec.root, layout(), bind)
-    fn = next(f for f in module.body if f.name == name)
-    keep = {'P', *spec.inputs}
+    fn = next(f for f in module.body if f.name == fname)
     have = [a.arg for a in fn.args.args]
+    takes_p = 'P' in have
+    keep = {'P', *spec.inputs}
     if not set(spec.inputs) <= set(have):
         raise specialize.SpecializeError(f'{spec.root}: inputs {spec.inputs} not in {have}')
     dropped = set(have) - keep - {'xp', 'M'} - set(bind)
     if dropped:
         raise specialize.SpecializeError(f'{spec.root}: arguments {sorted(dropped)} unbound')
-    fn.args = ast.arguments(posonlyargs=[], args=[ast.arg('P'), *(ast.arg(a) for a in
-                                                                   spec.inputs)],
+    fn.args = ast.arguments(posonlyargs=[], args=[*([ast.arg('P')] if takes_p else []),
+                                                  *(ast.arg(a) for a in spec.inputs)],
                             kwonlyargs=[], kw_defaults=[], defaults=[])
-    fn.name = 'kernel'
+    fn.name = name
     fn.body = [st for st in fn.body if not (isinstance(st, ast.Expr)
                                             and isinstance(st.value, ast.Constant))]
     used: set[str] = set()
@@ -288,6 +293,21 @@ def generate(spec: KernelSpec) -> str:
                                                                        used)}),
                             allowed_names=frozenset({'math', 'abs', 'range',
                                                            *(f'_xp_{h}' for h in used)}))
+    return fn, used
+
+
+def helper_sources(used: set[str]) -> list[str]:
+    """Source of the backend helpers ``used`` by kernels (compiled inline)."""
+    return [_helper_source(h) + '\n' for h in sorted(used)]
+
+
+def generate(spec: KernelSpec) -> str:
+    """Source of the kernel module of ``spec``: ``kernel``, and without a pick the row loops.
+
+    ``batch(X, P, out)`` (serial) and ``batch_par`` (prange over rows) evaluate the columns
+    of X (inputs, N) into the rows of out (N, outputs): one row of outputs written at once.
+    """
+    fn, used = kernel_function(spec)
     ret = fn.body[-1]
     if not (isinstance(ret, ast.Return) and isinstance(ret.value, ast.Tuple)):
         raise specialize.SpecializeError(f'{spec.root}: kernel must end in `return (...)`')
@@ -329,7 +349,7 @@ def generate(spec: KernelSpec) -> str:
         '_INF = math.inf',
         '_NAN = math.nan',
         '',
-        *(_helper_source(h) + '\n' for h in sorted(used)),
+        *helper_sources(used),
         f"@{_JIT}, inline='never')",
         ast.unparse(fn),
         '',
@@ -417,7 +437,7 @@ def load(spec: KernelSpec) -> ModuleType:
             return mod
         path = _write(spec)
         mod = _import(path, f'pac2002_ros._kernels.{path.stem}')
-        _eager(mod)
+        _eager(mod, getattr(mod, 'EAGER', ('kernel', 'batch')))
         _LOADED[spec] = mod
         return mod
 
@@ -441,7 +461,8 @@ def _write(spec: KernelSpec) -> Path:
     if path is not None and path.exists():
         return path
     # index by what the source is generated from: a cached start generates nothing
-    key = hashlib.sha256((repr(spec) + _inputs_digest()).encode()).hexdigest()[:24]
+    extra = spec.digest() if hasattr(spec, 'digest') else ''
+    key = hashlib.sha256((repr(spec) + _inputs_digest() + extra).encode()).hexdigest()[:24]
     index = cache_dir() / f'spec_{key}.txt'
     try:
         path = cache_dir() / index.read_text().strip()
@@ -450,7 +471,7 @@ def _write(spec: KernelSpec) -> Path:
             return path
     except OSError:
         pass
-    source = generate(spec)
+    source = spec.source() if hasattr(spec, 'source') else generate(spec)
     digest = hashlib.sha256((source + _numba().__version__ + sys.version).encode())
     path = cache_dir() / f'k_{digest.hexdigest()[:20]}.py'
     if not path.exists() or path.read_text() != source:
@@ -507,17 +528,29 @@ def ready(specs) -> bool:
     return not available() or all(s in _LOADED for s in specs)
 
 
-def transient_specs(params_list, turn_slip: bool, preset: str = 'mfeval') -> list[KernelSpec]:
-    """Return the kernels a transient model of these wheels loads (its law per wheel)."""
+def transient_specs(params_list, turn_slip: bool, preset: str = 'mfeval',
+                    model: str | None = None) -> list:
+    """Return the kernels a transient model of these wheels loads (its law per wheel).
+
+    With ``model`` (a name of ``transient.MODELS``) also the compiled step of the wheels
+    (``transient/compiled.py``) when they share one.
+    """
     from pac2002_ros.model.steady_state import _FORCE_IDX
 
-    out = []
+    out: list = []
+    modes = set()
     for P in params_list:
         use = int(P.USE_MODE)
         M = Mode.transient(turn_slip or abs(use) == 25, preset).with_use_mode(use)
         out.append(solve_spec(P, M, True, False, _FORCE_IDX))
         if M.turn_slip:
             out.append(solve_spec(P, M, True, True, _FORCE_IDX))
+        modes.add((M, structure(P)))
+    if model is not None and len(modes) == 1:
+        from pac2002_ros.model.transient.compiled import StepSpec
+
+        M, struct = modes.pop()
+        out.append(StepSpec(model, M, struct))
     return list(dict.fromkeys(out))
 
 
@@ -529,11 +562,17 @@ SOLVE_INPUTS = ('Fz', 'kappa', 'alpha', 'gamma', 'phit', 'Vx', 'p')
 def solve_spec(P, M: Mode, omega_given: bool, phi_given: bool,
                pick: tuple[int, ...] | None = None) -> KernelSpec:
     """Spec of ``steady_state._solve`` for mode ``M`` (``P``: only its structural values)."""
+    return solve_spec_of(structure(P), M, omega_given, phi_given, pick)
+
+
+def solve_spec_of(struct: tuple, M: Mode, omega_given: bool, phi_given: bool,
+                  pick: tuple[int, ...] | None = None) -> KernelSpec:
+    """:func:`solve_spec` from the structural values ``struct`` (:func:`structure`)."""
     inputs = (*SOLVE_INPUTS, *(('omega',) if omega_given else ()),
               *(('phi',) if phi_given else ()))
     bind = (('vector', False), ('omega', 'given' if omega_given else None),
             ('phi', 'given' if phi_given else None))
-    return KernelSpec('steady_state._solve', M, inputs, bind, pick, structure(P))
+    return KernelSpec('steady_state._solve', M, inputs, bind, pick, struct)
 
 
 _FAST: dict[tuple, tuple] = {}   # (id(M), flags, pick, structure) -> (M, module)
@@ -567,7 +606,8 @@ def root_kernel(P, M: Mode, root: str, inputs: tuple[str, ...]) -> ModuleType:
 def _main(paths: list[str]) -> int:
     """Compile generated module files into the disk cache (the child of :func:`prefetch`)."""
     for path in paths:
-        _eager(_import(Path(path), f'pac2002_ros._kernels.{Path(path).stem}'))
+        mod = _import(Path(path), f'pac2002_ros._kernels.{Path(path).stem}')
+        _eager(mod, getattr(mod, 'EAGER', ('kernel', 'batch')))
     return 0
 
 

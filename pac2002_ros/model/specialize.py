@@ -699,6 +699,14 @@ class _Inliner:
         """Inline every eligible call site of a statement list (recursively)."""
         out = []
         for st in body:
+            if isinstance(st, ast.Return) and st.value is not None:
+                fdef = self._callee(st.value)
+                if fdef is not None:                 # return f(x) -> _ret = f(x); return _ret
+                    self.count += 1
+                    name = f'_ret_{self.count}'
+                    out += self._expand(fdef, st.value, ast.Name(name, ast.Store()))
+                    out.append(ast.Return(ast.Name(name, ast.Load())))
+                    continue
             if isinstance(st, ast.Assign) and len(st.targets) == 1:
                 for h in self._hoist(st):
                     out += self._expand(self._callee(h.value), h.value, h.targets[0])

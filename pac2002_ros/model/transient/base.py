@@ -1,10 +1,21 @@
 """Base of the fixed-step tyre models: wheel state, outputs, book keeping (spec §5, STYLE §3.3).
 
 Like scipy's ``OdeSolver``: :class:`TransientModel` validates (``dt > 0``, shapes, finite
-inputs), handles the airborne wheel (Fz <= 0: states reset, forces zero) and keeps the books
-(time, step count, per-wheel parameters and modes); a subclass supplies the pure per-wheel
-update ``_update(c, state, dt, u, sl) -> (outputs, new_state)`` on plain floats (the node steps
-1-8 wheels at 1 kHz; numpy on 4-element arrays costs ~20x more than floats).
+inputs) and keeps the books (time, step count, per-wheel parameters and modes); a subclass
+supplies ``wheel_step``, the pure step of one wheel on plain floats and NamedTuples (the node
+steps 1-8 wheels at 1 kHz; numpy on 4-element arrays costs ~20x more than floats)::
+
+    wheel_step(law, law_old, radius, slips, P, Po, M, C, dt,
+               Vx, Vy, omega, yaw_rate, gamma, Fz, s) -> (TireForces, state)
+
+``law``/``law_old`` (the current and previous steady-state law), ``radius`` (E19-E21) and
+``slips`` (E2-E8) are the callables of the wheel, each called with its parameter handle
+first (``P``, or ``Po`` for the previous law); ``M`` the wheel's Mode, ``C`` its constants
+(the subclass's ``Const``), ``s`` its state (``State``, with the transition weights ``tr``).
+The same source runs on Python floats (this module) and compiled (``compiled.py``: the
+callables become the generated kernels, ``M`` is folded, P is the packed parameter array);
+``wheel_step`` handles the airborne wheel (Fz <= 0: states reset, forces zero) and the
+last-resort non-finite fallback itself (``airborne``, ``checked``).
 
 One step, for every wheel: kinematic slips from the inputs (kinematics.py, E2-E8), the state
 advanced over ``dt`` with the inputs held (zero-order hold), the steady-state law evaluated at
@@ -26,24 +37,18 @@ import numpy as np
 import numpy.typing as npt
 
 from pac2002_ros.errors import ModelInputError
-from pac2002_ros.model import backend
+from pac2002_ros.model import backend, kernels
 from pac2002_ros.model.common import pressure_increment, rolling_radius
-from pac2002_ros.model.kinematics import Slips, eps_gamma_at_load, wheel_slips
+from pac2002_ros.model.kinematics import eps_gamma_at_load, wheel_slips
 from pac2002_ros.model.modes import Mode
 from pac2002_ros.model.steady_state import Forces, compiled, forces_row, forces_solver
-from pac2002_ros.model.transient.transition import Transition
+from pac2002_ros.model.transient.transition import NO_BLEND, START
 
 Array = npt.NDArray[np.float64]
 
 SIGMA_MIN = 1e-4  # relaxation lengths below this are "no relaxation" [m] (spec §5.1 guards)
 # [R] below: pinned by test_absurd_but_finite_inputs
 SLIP_MAX = 1e3    # bound of the transient slip states |kappa'|, |tan alpha'| (finite states) [R]
-
-_IDX = {name: i for i, name in enumerate(Forces._fields)}
-I_FX, I_FY, I_MZ, I_MX, I_MY = _IDX['Fx'], _IDX['Fy'], _IDX['Mz'], _IDX['Mx'], _IDX['My']
-I_KXK, I_KYA, I_MUY, I_A = _IDX['Kxk'], _IDX['Kya'], _IDX['muy'], _IDX['a']
-I_SX, I_SY, I_RL, I_T = _IDX['sigmax'], _IDX['sigmay'], _IDX['Rl'], _IDX['t']
-I_MZPHI, I_MZPHI_INF = _IDX['Mzphi'], _IDX['Mzphi_inf']
 
 
 class WheelState(NamedTuple):
@@ -67,7 +72,8 @@ class TireForces(NamedTuple):
 
     ``kappa``, ``alpha``, ``phit`` are the kinematic slips of the wheel (kinematics.py);
     ``kappa_t``, ``alpha_t`` the slips at which the steady-state law was evaluated (transient
-    slips; equal to the guarded kinematic slips for ``steady_state``).
+    slips; equal to the guarded kinematic slips for ``steady_state``).  ``wheel_step``
+    returns one wheel's as floats.
     """
 
     Fx: Array
@@ -85,11 +91,82 @@ class TireForces(NamedTuple):
     Rl: Array
 
 
+class Const(NamedTuple):
+    """Per-wheel constants every model uses (a model's ``Const`` starts with these fields)."""
+
+    dpi: float    # pressure increment (E14) [B 4.E2b]
+    VXLOW: float  # low-speed threshold [m/s] (> 0)
+    R0: float     # unloaded radius [m]
+
+
+def airborne(kappa: float, alpha: float, phit: float, Re: float, R_om: float) -> TireForces:
+    """Return the outputs of a wheel off the ground (Fz <= 0, spec §5.2 reset): forces zero."""
+    return TireForces(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, kappa, alpha, phit, 0.0, 0.0, Re, R_om)
+
+
+def failed(Fz: float, R0: float) -> TireForces:
+    """Return the last-resort outputs, never reached with physical inputs: zero forces [R].
+
+    [R] pinned by test_nonfinite_and_absurd_inputs.
+    """
+    return TireForces(0.0, 0.0, Fz, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, R0, R0)
+
+
+def finite(out: TireForces) -> bool:
+    """Return whether the outputs that carry the model's arithmetic are all finite."""
+    return math.isfinite(out.Fx + out.Fy + out.Mx + out.My + out.Mz + out.kappa_t
+                         + out.alpha_t + out.Rl + out.kappa + out.alpha + out.phit + out.Re)
+
+
+def wheel_step(update, law, law_old, radius, slips, P, Po, M, C, dt: float, Vx: float,
+               Vy: float, omega: float, yaw_rate: float, gamma: float, Fz: float, s, s0):
+    """One step of one wheel: kinematics, the model's ``update``, the guards (module doc).
+
+    ``update(law, law_old, P, Po, M, C, dt, Vx, omega, yaw_rate, gamma, Fz, eps_g, Vsx, Vsy,
+    kappa, alpha, phit, phi, s) -> (Fx, Fy, Mx, My, Mz, kappa_t, alpha_t, Rl, state)`` is
+    the model's pure update at the kinematic slips; ``s0`` the state of a wheel at rest.
+    """
+    if Fz <= 0.0:                                                       # airborne (§5.2 reset)
+        Re, R_om = radius(P, 0.0, omega, C.dpi)                         # E19-E21
+        Vsx, Vsy, kappa, alpha, phit, phi = slips(P, Vx, Vy, omega, yaw_rate, gamma, Re, 0.0,
+                                                  C.VXLOW)              # E2-E8
+        return airborne(kappa, alpha, phit, Re, R_om), s0               # lands on the new road
+    Re, R_om = radius(P, Fz, omega, C.dpi)                              # E19-E21
+    eps_g = eps_gamma_at_load(backend.PY, P, Fz)                        # E9
+    Vsx, Vsy, kappa, alpha, phit, phi = slips(P, Vx, Vy, omega, yaw_rate, gamma, Re, eps_g,
+                                              C.VXLOW)                  # E2-E8
+    Fx, Fy, Mx, My, Mz, kt, at, Rl, st = update(law, law_old, P, Po, M, C, dt, Vx, omega,
+                                                yaw_rate, gamma, Fz, eps_g, Vsx, Vsy, kappa,
+                                                alpha, phit, phi, s)
+    out = TireForces(Fx, Fy, Fz, Mx, My, Mz, kappa, alpha, phit, kt, at, Re, Rl)
+    if finite(out):
+        return out, st
+    # last resort, never reached with physical inputs: drop the state, zero output [R]
+    # ... [R] pinned by test_nonfinite_and_absurd_inputs
+    return failed(Fz, C.R0), s0
+
+
+def travel(Vx: float, VXLOW: float, dt: float) -> float:
+    """Travel of a step for the road transition: max(|Vx|, VXLOW)·dt [m] (transition.py)."""
+    w = abs(Vx)
+    return (w if w > VXLOW else VXLOW) * dt
+
+
+def law_hook(row):
+    """Return the Python ``law(P, ...)`` of ``wheel_step`` for a bound law row."""
+    make = Forces._make
+
+    def law(_P, Fz, kappa, alpha, gamma, phit, Vx, omega, phi):
+        return make(row(Fz, kappa, alpha, gamma, phit, Vx, omega, phi))
+    return law
+
+
 class TireLaw:
     """The steady-state tyre law evaluated by the transient models: the Magic Formula.
 
     ``row`` returns the fields of ``steady_state.Forces`` as floats for one wheel; ``radius``
-    the effective and free rolling radius (E19-E21).  Tests substitute simpler laws.
+    the effective and free rolling radius (E19-E21).  Tests substitute simpler laws (a model
+    with another law steps on the Python path).
     """
 
     def row(self, P, M: Mode, Fz: float, kappa: float, alpha: float, gamma: float,
@@ -103,7 +180,7 @@ class TireLaw:
         The Magic Formula binds its compiled per-tyre kernel (``forces_solver``); a law that
         overrides ``row`` is bound as it is.
         """
-        if type(self).row is TireLaw.row:
+        if self.is_magic_formula():
             return forces_solver(P, M)
         return functools.partial(self.row, P, M)
 
@@ -112,37 +189,51 @@ class TireLaw:
         return rolling_radius(backend.PY, P, Fz, omega, dpi)
 
     def bind_radius(self, P, M: Mode):
-        """``radius`` with P bound: ``f(Fz, omega, dpi) -> (Re, R_omega)``.
+        """``radius`` as the hook of ``wheel_step``: ``f(P, Fz, omega, dpi) -> (Re, R_omega)``.
 
         The Magic Formula's is E19-E21 compiled for the tyre (specialize.py).
         """
         if type(self).radius is TireLaw.radius:
             fn = compiled(P, M, 'common.rolling_radius')
             if fn is not None:
-                return functools.partial(fn, backend.PY, P)
-        return functools.partial(self.radius, P)
+                return functools.partial(fn, backend.PY)
+        return self.radius
+
+    def is_magic_formula(self) -> bool:
+        """Whether this is the package's law (not a substitute): it may step compiled."""
+        return type(self).row is TireLaw.row and type(self).radius is TireLaw.radius
 
 
 class WheelConst:
-    """Per-wheel constants derived once from the parameters (rebuilt by ``set_params``)."""
+    """Per-wheel constants and callables derived once from the parameters (``set_params``)."""
 
-    def __init__(self, P, mode: Mode, law: TireLaw) -> None:
+    def __init__(self, P, mode: Mode, law: TireLaw, C: tuple) -> None:
         self.P = P
         self.M = mode
         self.row = law.bind(P, mode)            # the law bound to (P, mode): TireLaw.bind
+        self.law = law_hook(self.row)           # ... as wheel_step calls it
         self.radius = law.bind_radius(P, mode)  # Re, R_omega (E19-E21)
-        fn = compiled(P, mode, 'kinematics.wheel_slips')
-        self.slips = functools.partial(fn or wheel_slips, backend.PY)   # E2-E8
+        fn = compiled(P, mode, 'kinematics.wheel_slips') or wheel_slips
+        self.slips = functools.partial(_slips_hook, fn)  # E2-E8
         self.turn_slip = mode.turn_slip
-        self.dpi = pressure_increment(backend.PY, P, P.INFLPRES)        # E14 [B 4.E2b]
-        # [R] below: pinned by test_file_without_vxlow_uses_1_m_s
-        self.VXLOW = P.VXLOW if P.VXLOW > 0.0 else 1.0                 # denominator guard [R]
+        self.C = C                              # the model's Const (plain floats)
         self.R0 = P.UNLOADED_RADIUS
-        self.transition: Transition | None = None    # blend from the previous parameters
+
+
+def _slips_hook(fn, _P, Vx, Vy, omega, yaw_rate, gamma, Re, eps_g, v_low):
+    return fn(backend.PY, Vx, Vy, omega, yaw_rate, gamma, Re, eps_g, v_low)
+
+
+def base_const(P) -> tuple[float, float, float]:
+    """Return the fields of :class:`Const` for parameters ``P``."""
+    dpi = pressure_increment(backend.PY, P, P.INFLPRES)                 # E14 [B 4.E2b]
+    # [R] below: pinned by test_file_without_vxlow_uses_1_m_s
+    vxlow = P.VXLOW if P.VXLOW > 0.0 else 1.0                           # denominator guard [R]
+    return dpi, vxlow, P.UNLOADED_RADIUS
 
 
 class TransientModel:
-    """Base of the tyre models stepped at a fixed rate; one state tuple per wheel.
+    """Base of the tyre models stepped at a fixed rate; one state per wheel.
 
     Parameters
     ----------
@@ -157,10 +248,21 @@ class TransientModel:
         ``'mfeval'`` or ``'pac2002'`` (spec §4 switches of the steady-state law).
     law : TireLaw, optional
         Steady-state law; the Magic Formula by default.
+
+    With the ``[fast]`` extra, all wheels step in one compiled call (``compiled.py``) when
+    they share a mode and the structural parameters (``kernels.structure``) and the law is
+    the Magic Formula; otherwise (and while a wheel blends two structurally different
+    laws) the same ``wheel_step`` runs on Python floats.  A compiled step is loaded when the
+    model is built (compiling it the first time on a machine); ``set_params`` never compiles
+    a step (a parameter set that would need another one steps on the Python path; a live
+    ``scaling.*`` / ``W.mu`` change is data).
     """
 
     name = 'base'
     road_transition = True   # set_params blends the laws over the relaxation length (T4)
+    Const: type = Const       # the per-wheel constants (``_const_values``), floats
+    initial: Any = None       # the state of a wheel at rest (a NamedTuple with the field ``tr``)
+    update = None             # the model's pure update (``wheel_step``'s ``update``)
 
     def __init__(self, params, n_wheels: int = 1, turn_slip: bool = False,
                  preset: str = 'mfeval', *, law: TireLaw | None = None) -> None:
@@ -178,7 +280,10 @@ class TransientModel:
         Mode.transient(False, preset)                                   # validates preset
         self.law = law if law is not None else TireLaw()
         self._const = [self._constants(P) for P in plist]
+        self._old: list[WheelConst | None] = [None] * n_wheels   # the previous law (blend)
         self._state = [self._initial_state(c) for c in self._const]
+        self._fast = None        # compiled.CompiledStep, when all wheels step compiled
+        self._replan(build=True)
         self.t = 0.0
         self.n_steps = 0
 
@@ -198,6 +303,19 @@ class TransientModel:
         """Whether turn slip / spin is active, per wheel."""
         return tuple(c.turn_slip for c in self._const)
 
+    @property
+    def compiled(self) -> bool:
+        """Whether the wheels step in one compiled call (``compiled.py``)."""
+        return self._fast is not None
+
+    def states(self) -> list:
+        """Return the state of every wheel (NamedTuples like ``initial``; a copy)."""
+        return self._fast.states() if self._fast is not None else list(self._state)
+
+    def in_transition(self, i: int) -> bool:
+        """Whether wheel ``i`` is blending from its previous law (road transition, T4)."""
+        return self.states()[i].tr.on > 0.0
+
     def step(self, dt: float, wheel: WheelState) -> TireForces:
         """Advance all wheels by ``dt`` [s] with inputs ``wheel`` held, return their forces.
 
@@ -215,19 +333,19 @@ class TransientModel:
         """
         return TireForces(*np.array(self.step_rows(dt, wheel), dtype=float).T)
 
-    def step_rows(self, dt: float, wheel: WheelState) -> list[tuple[float, ...]]:
-        """``step`` without the arrays: per wheel, a tuple of the ``TireForces`` fields.
+    def step_rows(self, dt: float, wheel: WheelState) -> list:
+        """``step`` without the arrays: per wheel, a sequence of the ``TireForces`` fields.
 
         The node's path (no numpy on a few wheels); ``wheel`` may hold lists of floats.
         """
         if not (isinstance(dt, (int, float, np.floating)) and 0.0 < dt < math.inf):
             raise ModelInputError(f'dt must be a finite number > 0 s, got {dt!r}')
         dt = float(dt)
-        rows = []
-        state = self._state
-        for i, u in enumerate(zip(*self._columns(wheel), strict=True)):
-            out, state[i] = self._wheel_step(i, dt, u)
-            rows.append(out)
+        fast = self._fast
+        if fast is not None:
+            rows = fast.step(dt, wheel)
+        else:
+            rows = self._step_python(dt, self._columns(wheel))
         self.t += dt
         self.n_steps += 1
         return rows
@@ -242,18 +360,23 @@ class TransientModel:
             raise ModelInputError(f'wheel index must be in 0..{self._n - 1}, got {i!r}')
         if not hasattr(params, 'FNOMIN'):
             raise ModelInputError(f'set_params needs a TireParams, got {type(params).__name__}')
-        old = self._const[i]
+        states = self.states()
+        old, st = self._const[i], states[i]
         new = self._constants(params)
         if self.road_transition and params is not old.P and params != old.P:
-            tr = old.transition
+            prev = self._old[i]
             # [R] below: pinned by test_swap_during_a_transition_reset_and_airborne
-            prev = tr.old if tr is not None and tr.ry > 0.5 else old    # the dominant law [R]
-            prev.transition = None
-            new.transition = Transition(prev)
-            self._const[i] = new            # cached law outputs stay valid (weight 1 = old)
+            if not (prev is not None and st.tr.on > 0.0 and st.tr.ry > 0.5):   # dominant [R]
+                prev = old
+            self._old[i] = prev
+            st = st._replace(tr=START)      # cached law outputs stay valid (weight 1 = old)
         else:
-            self._const[i] = new
-            self._state[i] = self._invalidate(self._state[i])
+            self._old[i] = None
+            st = self._invalidate(st)._replace(tr=NO_BLEND)
+        self._const[i] = new
+        states[i] = st
+        self._state = states
+        self._replan(build=False)
 
     def reset(self, mask=None) -> None:
         """Zero the states of the wheels selected by ``mask`` ((N,) bool; None = all)."""
@@ -262,17 +385,55 @@ class TransientModel:
                 np.asarray(mask, dtype=bool), (self._n,))]
         except ValueError:
             raise ModelInputError(f'mask must be broadcastable to ({self._n},)') from None
+        states = self.states()
         for i, s in enumerate(sel):
             if s:
-                self._const[i].transition = None
-                self._state[i] = self._initial_state(self._const[i])
+                self._old[i] = None
+                states[i] = self._initial_state(self._const[i])
+        self._state = states
+        self._replan(build=False)
 
     # -- per-wheel machinery ----------------------------------------------------------------
-    def _constants(self, P) -> WheelConst:
+    def _mode(self, P) -> Mode:
         use = int(P.USE_MODE)
         ts = self._turn_slip or abs(use) == 25                          # spec §2.5, §5.3
-        mode = Mode.transient(ts, self._preset).with_use_mode(use)
-        return WheelConst(P, mode, self.law)
+        return Mode.transient(ts, self._preset).with_use_mode(use)
+
+    def _constants(self, P) -> WheelConst:
+        return WheelConst(P, self._mode(P), self.law, self._const_values(P))
+
+    def _const_values(self, P) -> tuple:
+        """Return the model's ``Const`` for parameters ``P``."""
+        return Const(*base_const(P))
+
+    def _replan(self, build: bool) -> None:
+        """Step compiled if every wheel can (``build``: load or compile the kernel now)."""
+        self._fast = None
+        if not kernels.available():
+            return
+        from pac2002_ros.model.transient import compiled as cstep
+
+        fast = cstep.plan(self, build)
+        if fast is not None:
+            fast.load_states(self._state)
+            self._fast = fast
+
+    def _step_python(self, dt: float, cols: list[list[float]]) -> list:
+        rows = []
+        state, const, olds = self._state, self._const, self._old
+        update, s0 = type(self).update, self.initial
+        for i, u in enumerate(zip(*cols, strict=True)):
+            c = const[i]
+            o = olds[i] or c
+            try:
+                out, state[i] = wheel_step(update, c.law, o.law, c.radius, c.slips, c.P, o.P,
+                                           c.M, c.C, dt, *u, state[i], s0)
+            except (OverflowError, ZeroDivisionError):    # float overflow of absurd inputs
+                # last resort, never reached with physical inputs (as ``failed``) [R]
+                # ... [R] pinned by test_nonfinite_and_absurd_inputs
+                out, state[i] = failed(u[5], c.R0), self._initial_state(c)
+            rows.append(out)
+        return rows
 
     def _columns(self, wheel: WheelState) -> list[list[float]]:
         if not isinstance(wheel, tuple) or len(wheel) != 6:
@@ -319,62 +480,11 @@ class TransientModel:
             raise ModelInputError(f'{name} contains NaN or Inf: {out}')
         return out
 
-    def _wheel_step(self, i: int, dt: float, u: tuple) -> tuple[tuple, Any]:
-        c = self._const[i]
-        Vx, Vy, omega, yaw_rate, gamma, Fz = u
-        P = c.P
-        if Fz <= 0.0:                                                   # airborne (§5.2 reset)
-            c.transition = None                                         # lands on the new road
-            Re, R_om = c.radius(0.0, omega, c.dpi)
-            sl = c.slips(Vx, Vy, omega, yaw_rate, gamma, Re, 0.0, c.VXLOW)
-            return ((0.0, 0.0, 0.0, 0.0, 0.0, 0.0, sl.kappa, sl.alpha, sl.phit, 0.0, 0.0, Re,
-                     R_om), self._initial_state(c))
-        try:
-            Re, _ = c.radius(Fz, omega, c.dpi)
-            eps_g = eps_gamma_at_load(backend.PY, P, Fz)                # E9
-            sl = c.slips(Vx, Vy, omega, yaw_rate, gamma, Re, eps_g, c.VXLOW)
-            (Fx, Fy, Mx, My, Mz, kt, at, Rl), state = self._update(c, self._state[i], dt, u, sl)
-            ok = math.isfinite(Fx + Fy + Mx + My + Mz + kt + at + Rl + sl.kappa + sl.alpha
-                               + sl.phit + Re)
-        except (OverflowError, ZeroDivisionError):    # float overflow of absurd inputs
-            ok = False
-        if not ok:
-            # last resort, never reached with physical inputs: drop the state, zero output [R]
-            # ... [R] pinned by test_nonfinite_and_absurd_inputs
-            c.transition = None
-            return ((0.0, 0.0, Fz, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, c.R0, c.R0),
-                    self._initial_state(c))
-        return (Fx, Fy, Fz, Mx, My, Mz, sl.kappa, sl.alpha, sl.phit, kt, at, Re, Rl), state
-
-    def _row(self, c: WheelConst, Fz: float, kappa: float, alpha: float, gamma: float,
-             phit: float, Vx: float, omega: float, phi: float | None) -> tuple:
-        """Evaluate the law for wheel constants ``c`` (Forces fields), blended in a transition."""
-        r = c.row(Fz, kappa, alpha, gamma, phit, Vx, omega, phi)
-        tr = c.transition
-        if tr is None:
-            return r
-        return tr.blend(tr.old.row(Fz, kappa, alpha, gamma, phit, Vx, omega, phi), r)
-
-    @staticmethod
-    def _advance_transition(c: WheelConst, dt: float, Vx: float, Lx: float, Ly: float) -> None:
-        """Relax the transition weights of ``c`` over one step (travel max(|Vx|, VXLOW)·dt)."""
-        tr = c.transition
-        if tr is not None:
-            w = abs(Vx)
-            if not tr.advance((w if w > c.VXLOW else c.VXLOW) * dt, Lx, Ly):
-                c.transition = None                                     # exactly the new law
-
     # -- subclass interface -----------------------------------------------------------------
     def _initial_state(self, c: WheelConst) -> Any:
         """State of a wheel at rest, undeflected (also after Fz <= 0)."""
-        return None
+        return self.initial
 
     def _invalidate(self, state: Any) -> Any:
-        """Drop the cached law outputs from ``state`` (after a parameter swap)."""
+        """``state`` without its cached law outputs (after a parameter swap)."""
         return state
-
-    def _update(self, c: WheelConst, state: Any, dt: float, u: tuple,
-                sl: Slips) -> tuple[tuple, Any]:
-        """Pure update of one wheel: ``((Fx, Fy, Mx, My, Mz, kappa_t, alpha_t, Rl), state)``."""
-        raise NotImplementedError
-

@@ -8,17 +8,34 @@ constant inputs converges exactly to this model for |Vx| >= VXLOW.
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 from pac2002_ros.model import backend
 from pac2002_ros.model.common import low_speed_alpha
-from pac2002_ros.model.transient.base import (
-    I_FX,
-    I_FY,
-    I_MX,
-    I_MY,
-    I_MZ,
-    I_RL,
-    TransientModel,
-)
+from pac2002_ros.model.transient.base import TransientModel
+from pac2002_ros.model.transient.transition import NO_BLEND, Blend
+
+
+class NoState(NamedTuple):
+    """The steady-state model has no states (``tr`` stays off: a swap acts at once)."""
+
+    tr: Blend
+
+
+def steady_update(law, law_old, P, Po, M, C, dt, Vx, omega, yaw_rate, gamma, Fz, eps_g, Vsx,
+                  Vsy, kappa, alpha, phit, phi, s):
+    """Evaluate the law at the guarded kinematic slips (``base.wheel_step``'s ``update``)."""
+    alpha_t = low_speed_alpha(backend.PY, alpha, Vx, Vsy, C.VXLOW)      # P9 [E]
+    kappa_t = kappa
+    if M.turn_slip:
+        # [R] below: pinned by test_converges_to_steady_state
+        phit_l = phi                                                    # E8, as E144 [R]
+        phi_l = phi
+    else:
+        phit_l = phit
+        phi_l = None
+    r = law(P, Fz, kappa_t, alpha_t, gamma, phit_l, Vx, omega, phi_l)
+    return r.Fx, r.Fy, r.Mx, r.My, r.Mz, kappa_t, alpha_t, r.Rl, s
 
 
 class SteadyState(TransientModel):
@@ -26,15 +43,5 @@ class SteadyState(TransientModel):
 
     name = 'steady_state'
     road_transition = False    # no states: a parameter swap acts at once
-
-    def _update(self, c, state, dt, u, sl):
-        Vx, _Vy, omega, _r, gamma, Fz = u
-        alpha_t = low_speed_alpha(backend.PY, sl.alpha, Vx, sl.Vsy, c.VXLOW)  # P9 [E]
-        kappa_t = sl.kappa
-        if c.turn_slip:
-            # [R] below: pinned by test_converges_to_steady_state
-            phit = phi = sl.phi                                         # E8, as E144 [R]
-        else:
-            phit, phi = sl.phit, None
-        r = c.row(Fz, kappa_t, alpha_t, gamma, phit, Vx, omega, phi)
-        return (r[I_FX], r[I_FY], r[I_MX], r[I_MY], r[I_MZ], kappa_t, alpha_t, r[I_RL]), state
+    initial = NoState(NO_BLEND)
+    update = staticmethod(steady_update)

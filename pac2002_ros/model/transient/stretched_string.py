@@ -32,29 +32,105 @@ which lumps carcass and tread into sigma, relaxes a change of the road the same 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 from pac2002_ros.model import backend
 from pac2002_ros.model.common import low_speed_alpha
-from pac2002_ros.model.kinematics import eps_gamma_at_load
 from pac2002_ros.model.transient.base import (
-    I_FX,
-    I_FY,
-    I_KXK,
-    I_KYA,
-    I_MX,
-    I_MY,
-    I_MZ,
-    I_MZPHI,
-    I_MZPHI_INF,
-    I_RL,
-    I_SX,
-    I_SY,
     SIGMA_MIN,
     SLIP_MAX,
     TransientModel,
-    WheelConst,
+    base_const,
+    travel,
 )
 from pac2002_ros.model.transient.spin import advance_spin, low_speed_weight, relax, spin_forcing
+from pac2002_ros.model.transient.transition import NO_BLEND, Blend, advance_blend, law_at
+
+
+class SSConst(NamedTuple):
+    """Constants of a stretched-string wheel (``base.Const`` first)."""
+
+    dpi: float
+    VXLOW: float
+    R0: float
+    damping: float     # 1.0: the low-speed damping of E128 is on
+    DAMP_VLOW: float   # its coefficient [-] (E128)
+
+
+class SSState(NamedTuple):
+    """State of a stretched-string wheel and the law outputs it keeps from the last step."""
+
+    u1: float         # longitudinal deflection of the leading contact point [m] (E124)
+    v1: float         # lateral deflection [m] (E123)
+    phiM: float       # transient spin [1/m] (E141-E144)
+    fresh: float      # 1.0: sk ... Mzphi_inf are the last step's law outputs; 0.0: none yet
+    sk: float         # sigma_kappa [m] (E120)
+    sa: float         # sigma_alpha [m] (E121)
+    Mzphi: float      # spin moment [N m] (E71)
+    Mzphi_inf: float  # its limit [N m] (E67)
+    tr: Blend         # road transition (transition.py)
+
+
+def ss_update(law, law_old, P, Po, M, C, dt, Vx, omega, yaw_rate, gamma, Fz, eps_g, Vsx, Vsy,
+              kappa, alpha, phit, phi, s):
+    """First-order relaxation of the slips over one step (``base.wheel_step``'s ``update``)."""
+    u1, v1, phiM, tr = s.u1, s.v1, s.phiM, s.tr
+    if s.fresh > 0.0:
+        sk, sa, Mzphi, Mzphi_inf = s.sk, s.sa, s.Mzphi, s.Mzphi_inf
+    else:                    # no previous evaluation: sigma at this load, zero slip
+        r0 = law_at(law, law_old, P, Po, tr, Fz, 0.0, 0.0, gamma, phiM, Vx, omega, phiM)
+        sk, sa, Mzphi, Mzphi_inf = r0.sigmax, r0.sigmay, r0.Mzphi, r0.Mzphi_inf
+    w = abs(Vx)
+    # [R] below: pinned by test_converges_to_steady_state
+    sg = -1.0 if Vx < 0.0 else 1.0                                      # sgn⁺ (E125) [R]
+    if sk >= SIGMA_MIN:
+        e, phi1 = relax(w / sk, dt)
+        u1 = e * u1 - phi1 * Vsx                                        # E124 [S 39], exact ZOH
+        lim = SLIP_MAX * sk
+        u1 = lim if u1 > lim else (-lim if u1 < -lim else u1)
+        kappa_t = u1 / sk * sg                                          # E125 [S 40]
+    else:
+        # [R] below: pinned by test_no_relaxation_data_means_no_lag
+        u1 = 0.0                                                        # no relaxation [R]
+        kappa_t = kappa
+    if sa >= SIGMA_MIN:
+        e, phi1 = relax(w / sa, dt)
+        v1 = e * v1 + phi1 * Vsy                                        # E123 [S 38], exact ZOH
+        lim = SLIP_MAX * sa
+        v1 = lim if v1 > lim else (-lim if v1 < -lim else v1)
+        alpha_t = math.atan(v1 / sa)                                    # E126 [S 41]
+    else:
+        v1 = 0.0
+        # [R] below: pinned by test_no_relaxation_data_means_no_lag
+        alpha_t = low_speed_alpha(backend.PY, alpha, Vx, Vsy, C.VXLOW)  # [R]
+    if M.turn_slip:
+        if sa >= SIGMA_MIN:                                             # sigma_phi = sigma_alpha
+            b = spin_forcing(yaw_rate, omega, gamma, eps_g, Vx)         # E141
+            phiM = advance_spin(phiM, b, w, sa, dt, Mzphi, Mzphi_inf, C.VXLOW, C.R0)
+        else:
+            phiM = phi
+        phit_l = phiM                                                   # E144
+        phi_l = phiM
+    else:
+        phit_l = phit
+        phi_l = None
+    # [R] below: pinned by test_stretched_string_blend_is_the_exponential_in_travel
+    if tr.on > 0.0:                                                     # road change [R]
+        tr = advance_blend(tr, travel(Vx, C.VXLOW, dt), sk, sa)
+    r = law_at(law, law_old, P, Po, tr, Fz, kappa_t, alpha_t, gamma, phit_l, Vx, omega,
+               phi_l)                                                   # E127
+    Fx = r.Fx
+    Fy = r.Fy
+    if C.damping > 0.0 and w < C.VXLOW:
+        wv = low_speed_weight(w, C.VXLOW) * C.DAMP_VLOW
+        sk_ = sk if sk >= SIGMA_MIN else SIGMA_MIN
+        sa_ = sa if sa >= SIGMA_MIN else SIGMA_MIN
+        # [R] below: pinned by test_low_speed_damping_option
+        Fx = Fx - wv * r.Kxk / sk_ * Vsx                                # E128 [R]
+        # [R] below: pinned by test_low_speed_damping_option
+        Fy = Fy - wv * abs(r.Kya) / sa_ * Vsy                           # E128 [R]
+    st = SSState(u1, v1, phiM, 1.0, r.sigmax, r.sigmay, r.Mzphi, r.Mzphi_inf, tr)
+    return Fx, Fy, r.Mx, r.My, r.Mz, kappa_t, alpha_t, r.Rl, st
 
 
 class StretchedString(TransientModel):
@@ -69,73 +145,18 @@ class StretchedString(TransientModel):
     """
 
     name = 'stretched_string'
+    Const = SSConst
+    initial = SSState(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, NO_BLEND)
+    update = staticmethod(ss_update)
 
     def __init__(self, params, n_wheels: int = 1, turn_slip: bool = False,
                  preset: str = 'mfeval', *, law=None, low_speed_damping: bool = False) -> None:
         self.low_speed_damping = bool(low_speed_damping)
         super().__init__(params, n_wheels, turn_slip, preset, law=law)
 
-    def _initial_state(self, c: WheelConst):
-        return (0.0, 0.0, 0.0, None)      # u1 [m], v1 [m], phi_M [1/m], cached law outputs
+    def _const_values(self, P) -> SSConst:
+        return SSConst(*base_const(P), 1.0 if self.low_speed_damping else 0.0,
+                       float(P.DAMP_VLOW))
 
-    def _invalidate(self, state):
-        return (*state[:3], None)
-
-    def _update(self, c, state, dt, u, sl):
-        Vx, _Vy, omega, yaw_rate, gamma, Fz = u
-        u1, v1, phiM, aux = state
-        P = c.P
-        if aux is None:          # no previous evaluation: sigma at this load, zero slip
-            r = self._row(c, Fz, 0.0, 0.0, gamma, phiM, Vx, omega, phiM)
-            aux = (r[I_SX], r[I_SY], r[I_MZPHI], r[I_MZPHI_INF])
-        sk, sa, Mzphi, Mzphi_inf = aux
-        w = abs(Vx)
-        # [R] below: pinned by test_converges_to_steady_state
-        s = -1.0 if Vx < 0.0 else 1.0                                   # sgn⁺ (E125) [R]
-        if sk >= SIGMA_MIN:
-            e, phi1 = relax(w / sk, dt)
-            u1 = e * u1 - phi1 * sl.Vsx                                 # E124 [S 39], exact ZOH
-            lim = SLIP_MAX * sk
-            u1 = lim if u1 > lim else (-lim if u1 < -lim else u1)
-            kappa_t = u1 / sk * s                                       # E125 [S 40]
-        else:
-            # [R] below: pinned by test_no_relaxation_data_means_no_lag
-            u1, kappa_t = 0.0, sl.kappa                                 # no relaxation [R]
-        if sa >= SIGMA_MIN:
-            e, phi1 = relax(w / sa, dt)
-            v1 = e * v1 + phi1 * sl.Vsy                                 # E123 [S 38], exact ZOH
-            lim = SLIP_MAX * sa
-            v1 = lim if v1 > lim else (-lim if v1 < -lim else v1)
-            alpha_t = math.atan(v1 / sa)                                # E126 [S 41]
-        else:
-            v1 = 0.0
-            # [R] below: pinned by test_no_relaxation_data_means_no_lag
-            alpha_t = low_speed_alpha(backend.PY, sl.alpha, Vx, sl.Vsy, c.VXLOW)  # [R]
-        if c.turn_slip:
-            if sa >= SIGMA_MIN:                                         # sigma_phi = sigma_alpha
-                eps_g = eps_gamma_at_load(backend.PY, P, Fz)            # E9
-                b = spin_forcing(yaw_rate, omega, gamma, eps_g, Vx)     # E141
-                phiM = advance_spin(phiM, b, w, sa, dt, Mzphi, Mzphi_inf, c.VXLOW, c.R0)
-            else:
-                phiM = sl.phi
-            phit = phi = phiM                                           # E144
-        else:
-            phit, phi = sl.phit, None
-        if c.transition is None:
-            r = c.row(Fz, kappa_t, alpha_t, gamma, phit, Vx, omega, phi)  # E127
-        # [R] below: pinned by test_stretched_string_blend_is_the_exponential_in_travel
-        else:                                                           # road change [R]
-            self._advance_transition(c, dt, Vx, sk, sa)
-            r = self._row(c, Fz, kappa_t, alpha_t, gamma, phit, Vx, omega, phi)  # E127
-        Fx, Fy = r[I_FX], r[I_FY]
-        if self.low_speed_damping and w < c.VXLOW:
-            wv = low_speed_weight(w, c.VXLOW) * P.DAMP_VLOW
-            sk_ = sk if sk >= SIGMA_MIN else SIGMA_MIN
-            sa_ = sa if sa >= SIGMA_MIN else SIGMA_MIN
-            # [R] below: pinned by test_low_speed_damping_option
-            Fx -= wv * r[I_KXK] / sk_ * sl.Vsx                          # E128 [R]
-            # [R] below: pinned by test_low_speed_damping_option
-            Fy -= wv * abs(r[I_KYA]) / sa_ * sl.Vsy                     # E128 [R]
-        state = (u1, v1, phiM, (r[I_SX], r[I_SY], r[I_MZPHI], r[I_MZPHI_INF]))
-        return (Fx, Fy, r[I_MX], r[I_MY], r[I_MZ], kappa_t, alpha_t, r[I_RL]), state
-
+    def _invalidate(self, state: SSState) -> SSState:
+        return state._replace(fresh=0.0)

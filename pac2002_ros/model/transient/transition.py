@@ -27,6 +27,9 @@ a reset or an airborne wheel ends the transition.  A swap during a transition ke
 dominant of the two laws as the old one.  Parameter objects are only referenced (the
 specialised kernels are shared by objects that differ in scaling factors only).
 
+The weights live in the wheel's state (:class:`Blend`, a field of every model's state), so
+the per-wheel step is a pure function of floats that also compiles (``compiled.py``).
+
 [R] pinned by test_stretched_string_blend_is_the_exponential_in_travel and
 test_t4_mu_step_progressive_spec.
 """
@@ -34,41 +37,62 @@ test_t4_mu_step_progressive_spec.
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 from pac2002_ros.model.steady_state import Forces
 
 R_END = 1e-6      # transition over when both weights are below this (relative force error)
 L_MIN = 1e-4      # relaxation lengths below this: the new law at once [m] (SIGMA_MIN)
-_X_FIELDS = ('Fx', 'My', 'Kxk', 'mux', 'sigmax')
-_IS_X = tuple(name in _X_FIELDS for name in Forces._fields)
+X_FIELDS = ('Fx', 'My', 'Kxk', 'mux', 'sigmax')   # blended with rx (the rest with ry)
 
 
-class Transition:
-    """Blend of the previous law (wheel constants ``old``) into the current one.
+class Blend(NamedTuple):
+    """Transition weights of one wheel: the previous law's share, longitudinal and lateral.
 
-    Attributes
-    ----------
-    old : WheelConst
-        Constants of the previous parameters.
-    rx, ry : float
-        Weights of the previous law, longitudinal and lateral (1 at the swap -> 0).
+    ``on`` is 1.0 while a transition runs (then ``rx``, ``ry`` fall from 1 to 0), else 0.0.
     """
 
-    __slots__ = ('old', 'rx', 'ry')
+    on: float
+    rx: float
+    ry: float
 
-    def __init__(self, old) -> None:
-        self.old = old
-        self.rx = 1.0
-        self.ry = 1.0
 
-    def advance(self, ds: float, Lx: float, Ly: float) -> bool:
-        """Relax the weights over the travel ``ds`` [m]; True while the transition runs."""
-        self.rx = self.rx * math.exp(-ds / Lx) if Lx >= L_MIN else 0.0   # L·dr/ds = -r, exact
-        self.ry = self.ry * math.exp(-ds / Ly) if Ly >= L_MIN else 0.0
-        return self.rx >= R_END or self.ry >= R_END
+NO_BLEND = Blend(0.0, 0.0, 0.0)     # no transition: the current law alone
+START = Blend(1.0, 1.0, 1.0)        # at the swap: the previous law alone
 
-    def blend(self, old_row: tuple, new_row: tuple) -> tuple:
-        """r·old + (1 - r)·new, field by field (``rx`` for the longitudinal fields)."""
-        rx, ry = self.rx, self.ry
-        return tuple(n + (rx if isx else ry) * (o - n)
-                     for o, n, isx in zip(old_row, new_row, _IS_X, strict=True))
+
+def advance_blend(tr: Blend, ds: float, Lx: float, Ly: float) -> Blend:
+    """Relax the weights over the travel ``ds`` [m] (L·dr/ds = -r, exact); off below R_END."""
+    rx = tr.rx * math.exp(-ds / Lx) if Lx >= L_MIN else 0.0
+    ry = tr.ry * math.exp(-ds / Ly) if Ly >= L_MIN else 0.0
+    on = 1.0 if (rx >= R_END or ry >= R_END) else 0.0
+    return Blend(on, rx, ry)
+
+
+def mix(old: float, new: float, r: float) -> float:
+    """r·old + (1 - r)·new: one field of the blended law."""
+    return new + r * (old - new)
+
+
+def blend(o: Forces, n: Forces, tr: Blend) -> Forces:
+    """Return the blended law, field by field: ``rx`` for the X_FIELDS, ``ry`` for all others."""
+    rx, ry = tr.rx, tr.ry
+    return Forces(mix(o.Fx, n.Fx, rx), mix(o.Fy, n.Fy, ry), mix(o.Mz, n.Mz, ry),
+                  mix(o.Mx, n.Mx, ry), mix(o.My, n.My, rx), mix(o.Kxk, n.Kxk, rx),
+                  mix(o.Kya, n.Kya, ry), mix(o.mux, n.mux, rx), mix(o.muy, n.muy, ry),
+                  mix(o.a, n.a, ry), mix(o.sigmax, n.sigmax, rx), mix(o.sigmay, n.sigmay, ry),
+                  mix(o.Re, n.Re, ry), mix(o.Rl, n.Rl, ry), mix(o.Mzr, n.Mzr, ry),
+                  mix(o.t, n.t, ry), mix(o.Mzphi, n.Mzphi, ry),
+                  mix(o.Mzphi_inf, n.Mzphi_inf, ry))
+
+
+def law_at(law, law_old, P, Po, tr: Blend, Fz: float, kappa: float, alpha: float, gamma: float,
+           phit: float, Vx: float, omega: float, phi) -> Forces:
+    """Evaluate the law of a wheel, blended with the previous one during a transition.
+
+    ``law(P, ...)`` is the current law, ``law_old(Po, ...)`` the previous one (same call).
+    """
+    r = law(P, Fz, kappa, alpha, gamma, phit, Vx, omega, phi)
+    if tr.on > 0.0:
+        r = blend(law_old(Po, Fz, kappa, alpha, gamma, phit, Vx, omega, phi), r, tr)
+    return r

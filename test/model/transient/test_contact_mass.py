@@ -110,13 +110,15 @@ def test_reset_mask(params):
     w = WheelState(10.0, 1.0, 25.0, 0.0, 0.0, params.FNOMIN)
     for _ in range(20):
         m.step(1e-3, w)
-    before = [s for s in m._state]
+    before = m.states()
+    assert before[1] != m.initial
     m.reset([True, False, False])
-    assert m._state[0] == m._initial_state(m._const[0])
-    assert m._state[1] == before[1]
-    assert m._state[2] == before[2]
+    after = m.states()
+    assert after[0] == m.initial
+    assert after[1] == before[1]
+    assert after[2] == before[2]
     m.reset()
-    assert all(s == m._initial_state(m._const[0]) for s in m._state)
+    assert all(s == m.initial for s in m.states())
 
 
 def test_yaw_body_at_standstill_carries_the_spin_moment(load_tire):

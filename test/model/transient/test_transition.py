@@ -51,9 +51,9 @@ def test_transition_ends_exactly_on_the_new_law(params, model):
     a = make_model(model, params)
     _settle(a, w)
     a.set_params(0, low)
-    assert a._const[0].transition is not None
+    assert a.in_transition(0)
     out = _settle(a, w, 2000)                              # 40 m >> 14 sigma
-    assert a._const[0].transition is None                 # over: one law evaluation again
+    assert not a.in_transition(0)                          # over: one law evaluation again
     assert a.params[0] is low
     fresh = make_model(model, low)
     ref = _settle(fresh, w, 2000)
@@ -87,15 +87,14 @@ def test_swap_during_a_transition_reset_and_airborne(params):
     for _ in range(5):                                     # early: the old law dominates
         m.step(DT, w)
     m.set_params(0, lower)
-    tr = m._const[0].transition
-    assert tr.old.P is params
-    assert tr.old.transition is None
+    assert m.in_transition(0)
+    assert m._old[0].P is params                           # the dominant law, no chain
     assert np.all(np.isfinite(np.array(m.step(DT, w))))
     m.reset()
-    assert m._const[0].transition is None
+    assert not m.in_transition(0)
     m.set_params(0, low)
     m.step(DT, w._replace(Fz=0.0))                         # airborne: lands on the new road
-    assert m._const[0].transition is None
+    assert not m.in_transition(0)
 
 
 def test_same_parameters_and_steady_state_model_swap_at_once(params):
@@ -103,13 +102,13 @@ def test_same_parameters_and_steady_state_model_swap_at_once(params):
     m = make_model('stretched_string', params)
     _settle(m, w, 50)
     m.set_params(0, dataclasses.replace(params))            # equal values: nothing to blend
-    assert m._const[0].transition is None
+    assert not m.in_transition(0)
     s = make_model('steady_state', params)
     low = dataclasses.replace(params, LMUY=0.5 * params.LMUY)
     s.step(DT, w)
     s.set_params(0, low)
     got = s.step(DT, w)
-    assert s._const[0].transition is None
+    assert not s.in_transition(0)
     assert got.Fy[0] == pytest.approx(
         forces(low, low.FNOMIN, float(got.kappa_t[0]), float(got.alpha_t[0]), 0.0, 0.0, V,
                w.omega, mode=Mode.transient()).Fy[0], rel=1e-12)      # the new law at once
@@ -127,4 +126,4 @@ def test_standstill_transition_completes(params):
     n = math.ceil(-math.log(R_END) * sigma / params.VXLOW / DT) + 5
     for _ in range(n):
         m.step(DT, w)
-    assert m._const[0].transition is None
+    assert not m.in_transition(0)

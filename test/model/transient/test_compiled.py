@@ -1,0 +1,169 @@
+"""The compiled step of the transient models (compiled.py) against the same source on floats."""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pac2002_ros.errors import ModelInputError
+from pac2002_ros.model import kernels, specialize
+from pac2002_ros.model.params import read_tir
+from pac2002_ros.model.transient import MODELS, WheelState, compiled, make_model
+
+TIR = Path(__file__).resolve().parents[2] / 'data' / 'tir'
+TIRES = sorted(p.stem for p in TIR.glob('*.tir'))
+needs_numba = pytest.mark.skipif(kernels._numba() is None, reason='numba not installed (fast)')
+DT = 1e-3
+
+
+def _params(tire):
+    logging.disable(logging.WARNING)
+    return read_tir(TIR / f'{tire}.tir')
+
+
+def _script(model, P, steps: int = 160) -> np.ndarray:
+    """Four wheels through braking, cornering, reversing, a lift-off, a swap and a reset."""
+    low = dataclasses.replace(P, LMUY=0.5 * P.LMUY, LMUX=0.7 * P.LMUX)
+    R = 0.97 * P.UNLOADED_RADIUS
+    out = []
+    for k in range(steps):
+        s = k / steps
+        Vx = np.array([20.0, 12.0 - 30.0 * s, 0.4 - 0.8 * s, 5.0])      # wheel 2 reverses
+        omega = Vx / R * np.array([0.92, 1.04, 1.0, 1.0 + 0.3 * np.sin(20 * s)])
+        Vy = np.array([1.5 * np.sin(9 * s), -0.4, 0.05, 0.8])
+        yaw = np.array([0.2, -0.1, 0.5, 0.0])
+        gamma = np.array([0.03, -0.02, 0.0, 0.05])
+        Fz = np.array([P.FNOMIN, 0.6 * P.FNOMIN, 1.3 * P.FNOMIN,
+                       0.0 if 40 <= k < 60 else 0.9 * P.FNOMIN])           # wheel 3 lifts off
+        if k == 70:
+            model.set_params(0, low)                                    # a live friction step
+        if k == 90:
+            model.set_params(0, dataclasses.replace(low, LMUY=0.3 * P.LMUY))  # during it
+        if k == 120:
+            model.reset([False, True, False, False])
+        out.append(np.array(model.step(DT, WheelState(Vx, Vy, omega, yaw, gamma, Fz))))
+    return np.array(out)
+
+
+def _close(ref, got, what):
+    bad = np.abs(got - ref) > 1e-12 * np.maximum(1.0, np.abs(ref))
+    if bad.any():
+        idx = tuple(np.argwhere(bad)[0])
+        pytest.fail(f'{what}: at {idx} python {ref[idx]!r} compiled {got[idx]!r}')
+
+
+@needs_numba
+@pytest.mark.backend('python')
+@pytest.mark.parametrize('preset', ['mfeval', 'pac2002'])
+@pytest.mark.parametrize('turn_slip', [False, True], ids=('no-ts', 'ts'))
+@pytest.mark.parametrize('name', sorted(MODELS))
+@pytest.mark.parametrize('tire', TIRES)
+def test_compiled_step_identical(model_backend, tire, name, turn_slip, preset):
+    """Every shared tyre, model, preset, with and without turn slip: identical to 1e-12."""
+    P = _params(tire)
+    runs = []
+    for on in (False, True):
+        kernels.set_enabled(on)
+        m = make_model(name, P, 4, turn_slip=turn_slip, preset=preset)
+        assert m.compiled is on
+        runs.append(_script(m, P))
+        assert m.compiled is on                       # swaps and resets keep the kernel
+    _close(*runs, f'{tire} {name} ts={turn_slip} {preset}')
+    assert np.all(np.isfinite(runs[1]))
+
+
+@needs_numba
+@pytest.mark.backend('compiled')
+def test_states_round_trip_and_bad_input(model_backend):
+    P = _params(TIRES[0])
+    m = make_model('contact_mass', P, 2, turn_slip=True)
+    assert m.compiled
+    w = WheelState([20.0, 10.0], [1.0, -0.5], [60.0, 30.0], [0.1, 0.0], [0.0, 0.02],
+                   [P.FNOMIN, P.FNOMIN])
+    for _ in range(20):
+        m.step(DT, w)
+    before = m.states()
+    assert before[0] != m.initial and before[0].fresh == 1.0
+    with pytest.raises(ModelInputError, match='Vy'):
+        m.step(DT, w._replace(Vy=[1.0, float('nan')]))
+    assert m.states() == before                       # a rejected input steps nothing
+    with pytest.raises(ModelInputError, match='Fz'):
+        m.step(DT, w._replace(Fz=[1.0, 2.0, 3.0]))
+    m.step(DT, w._replace(Vx=20.0))                   # floats broadcast (checked path)
+    fields = compiled.flat_fields(type(m.initial))
+    assert len(fields) == len(compiled.flatten(before[0]))
+    assert compiled.unflatten(type(m.initial), compiled.flatten(before[1])) == before[1]
+
+
+@needs_numba
+@pytest.mark.backend('compiled')
+def test_set_params_never_compiles(model_backend, monkeypatch):
+    """A swap that would need another step module (a structural value) steps on the Python path.
+
+    (Its law kernel is loaded by the new wheel constants; the node makes such changes off its
+    executor thread, rebuild.py.)
+    """
+    P = _params(TIRES[0])
+    m = make_model('stretched_string', P, 2)
+    assert m.compiled
+    w = WheelState(15.0, 0.5, 45.0, 0.0, 0.0, P.FNOMIN)
+    m.step(DT, w)
+
+    load = kernels.load
+
+    def no_step_compile(spec):
+        assert not isinstance(spec, compiled.StepSpec), f'compiled on set_params: {spec}'
+        return load(spec)
+
+    monkeypatch.setattr(kernels, 'load', no_step_compile)
+    m.set_params(1, dataclasses.replace(P, Q_V1=P.Q_V1 + 1e-3))
+    assert not m.compiled
+    out = m.step(DT, w)
+    assert np.all(np.isfinite(np.array(out)))
+
+
+@needs_numba
+@pytest.mark.backend('compiled')
+def test_other_laws_step_on_python(model_backend):
+    from pac2002_ros.model.transient import TireLaw
+
+    class Linear(TireLaw):
+        def row(self, P, M, Fz, kappa, alpha, gamma, phit, Vx, omega, phi):
+            r = list(super().row(P, M, Fz, 0.0, 0.0, gamma, phit, Vx, omega, phi))
+            r[0], r[1] = 1e5 * kappa, -8e4 * alpha
+            return tuple(r)
+
+    m = make_model('contact_mass', _params(TIRES[0]), law=Linear())
+    assert not m.compiled
+
+
+def test_step_functions_outside_the_subset_fail_loudly(model_backend, monkeypatch):
+    """A step function that reads P.X or calls an unknown function is refused at generation."""
+    from pac2002_ros.model.modes import Mode
+    from pac2002_ros.model.transient import steady
+
+    P = _params(TIRES[0])
+    spec = compiled.StepSpec('steady_state', Mode.transient(False), kernels.structure(P))
+
+    def reads_p(law, law_old, P, Po, M, C, dt, Vx, omega, yaw_rate, gamma, Fz, eps_g, Vsx,
+                Vsy, kappa, alpha, phit, phi, s):
+        return P.FNOMIN, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s
+
+    monkeypatch.setattr(steady.SteadyState, 'update', staticmethod(reads_p))
+    reads_p.__module__ = steady.__name__
+    with pytest.raises(specialize.SpecializeError, match='reads P.FNOMIN'):
+        compiled.generate(spec)
+
+    def calls_print(law, law_old, P, Po, M, C, dt, Vx, omega, yaw_rate, gamma, Fz, eps_g,
+                    Vsx, Vsy, kappa, alpha, phit, phi, s):
+        x = sorted(s)
+        return x, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, s
+
+    calls_print.__module__ = steady.__name__
+    monkeypatch.setattr(steady.SteadyState, 'update', staticmethod(calls_print))
+    with pytest.raises(specialize.SpecializeError, match="call of 'sorted'"):
+        compiled.generate(spec)
