@@ -87,7 +87,8 @@ def test_states_round_trip_and_bad_input(model_backend):
     for _ in range(20):
         m.step(DT, w)
     before = m.states()
-    assert before[0] != m.initial and before[0].fresh == 1.0
+    assert before[0] != m.initial
+    assert before[0].fresh == 1.0
     with pytest.raises(ModelInputError, match='Vy'):
         m.step(DT, w._replace(Vy=[1.0, float('nan')]))
     assert m.states() == before                       # a rejected input steps nothing
@@ -155,7 +156,7 @@ def test_step_functions_outside_the_subset_fail_loudly(model_backend, monkeypatc
 
     monkeypatch.setattr(steady.SteadyState, 'update', staticmethod(reads_p))
     reads_p.__module__ = steady.__name__
-    with pytest.raises(specialize.SpecializeError, match='reads P.FNOMIN'):
+    with pytest.raises(specialize.SpecializeError, match=r'reads P\.FNOMIN'):
         compiled.generate(spec)
 
     def calls_print(law, law_old, P, Po, M, C, dt, Vx, omega, yaw_rate, gamma, Fz, eps_g,
@@ -165,5 +166,5 @@ def test_step_functions_outside_the_subset_fail_loudly(model_backend, monkeypatc
 
     calls_print.__module__ = steady.__name__
     monkeypatch.setattr(steady.SteadyState, 'update', staticmethod(calls_print))
-    with pytest.raises(specialize.SpecializeError, match="call of 'sorted'"):
+    with pytest.raises(specialize.SpecializeError, match=r"call of 'sorted'"):
         compiled.generate(spec)
