@@ -17,7 +17,6 @@ here, once (STYLE §4 "conventions fixed at call sites"):
 
 from array import array
 from collections.abc import Sequence
-import math
 
 from geometry_msgs.msg import TwistStamped, WrenchStamped
 import numpy as np
@@ -27,6 +26,19 @@ from rclpy.serialization import deserialize_message
 from std_msgs.msg import Float64, Float64MultiArray, MultiArrayDimension
 
 from pac2002_ros import ros_wire
+from pac2002_ros.wheel_inputs import (  # noqa: F401  (moved there; re-exported: node, tests)
+    MAX_CAMBER,
+    MAX_DEFLECTION,
+    MAX_LOAD,
+    MAX_SPEED,
+    MAX_SPIN,
+    MAX_YAW_RATE,
+    NOT_FINITE,
+    OUT_OF_RANGE,
+    RATE_WINDOW_NS,
+    WheelInputs,
+)
+from pac2002_ros.wheels import to_wheel_center  # noqa: F401  (moved there; re-exported)
 
 Array = npt.NDArray[np.float64]
 _CDR_LE = ros_wire.CDR_LE_HEADER
@@ -53,18 +65,8 @@ OUTPUT_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST, depth=10,
     reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.VOLATILE)
 
-# Plausibility limits of the inputs (beyond them a message is rejected, see WheelInputs).
-MAX_SPEED = 1000.0          # |Vx|, |Vy| [m/s]
-MAX_SPIN = 1.0e4            # |Ω| [rad/s]
-MAX_YAW_RATE = 1.0e3        # |ψ̇| [rad/s]
-MAX_CAMBER = 0.5 * math.pi  # |γ| [rad], exclusive
-MAX_LOAD = 1.0e7            # Fz [N]
-MAX_DEFLECTION = 10.0       # |ρ| [m]
-RATE_WINDOW_NS = 100_000_000  # longest message gap used for the deflection rate [ns]
-
-# Rejection reasons returned by the WheelInputs setters (None = accepted).
-NOT_FINITE = 'not finite'
-OUT_OF_RANGE = 'out of range'
+# Rejection reason of a serialized message that cannot be read (the WheelInputs setters'
+# reasons and plausibility limits are in wheel_inputs.py).
 UNREADABLE = 'unreadable (malformed serialized message)'
 
 __all__ = [
@@ -103,94 +105,6 @@ def parse_float64(data: bytes) -> float | None:
 def wheel_topic(wheel: str, topic: str) -> str:
     """Return the relative topic name ``<wheel>/<topic>``."""
     return f'{wheel}/{topic}'
-
-
-def _finite(*values: float) -> bool:
-    """Return True when every value is a finite float."""
-    return all(math.isfinite(v) for v in values)
-
-
-class WheelInputs:
-    """Latest accepted inputs of N wheels (zero-order hold): lists of N floats.
-
-    A message is accepted only when every field it carries is finite and within the
-    plausibility limits of this module; a rejected message changes nothing (the last good
-    values and their receive times stay). A negative load is a lifted wheel and is stored as
-    0 N. Receive times are node-clock nanoseconds; 0 means "never received".
-
-    Parameters
-    ----------
-    n : int
-        Number of wheels.
-    """
-
-    def __init__(self, n: int) -> None:
-        self.n = n
-        self.Vx = [0.0] * n          # [m/s]
-        self.Vy = [0.0] * n          # [m/s]
-        self.omega = [0.0] * n       # [rad/s]
-        self.yaw_rate = [0.0] * n    # [rad/s]
-        self.gamma = [0.0] * n       # [rad], 0 until received
-        self.Fz = [0.0] * n          # [N]
-        self.rho = [0.0] * n         # [m]
-        self.rho_dot = [0.0] * n     # [m/s], from consecutive deflection messages
-        self.twist_ns = [0] * n
-        self.load_ns = [0] * n
-        self.deflection_ns = [0] * n
-
-    def set_twist(self, i: int, vx: float, vy: float, om: float, yr: float, now_ns: int
-                  ) -> str | None:
-        """Store wheel `i`'s Vx, Vy [m/s], Ω, ψ̇ [rad/s]; return a rejection reason or None."""
-        if not _finite(vx, vy, om, yr):
-            return NOT_FINITE
-        if abs(vx) > MAX_SPEED or abs(vy) > MAX_SPEED or abs(om) > MAX_SPIN \
-                or abs(yr) > MAX_YAW_RATE:
-            return OUT_OF_RANGE
-        self.Vx[i] = vx
-        self.Vy[i] = vy
-        self.omega[i] = om
-        self.yaw_rate[i] = yr
-        self.twist_ns[i] = now_ns
-        return None
-
-    def set_load(self, i: int, value: float, now_ns: int) -> str | None:
-        """Store wheel `i`'s load Fz [N] (< 0 stored as 0: lifted); return a reason or None."""
-        if not math.isfinite(value):
-            return NOT_FINITE
-        if value > MAX_LOAD:
-            return OUT_OF_RANGE
-        self.Fz[i] = value if value > 0.0 else 0.0   # spec §1.1: negative load -> 0
-        self.load_ns[i] = now_ns
-        return None
-
-    def set_camber(self, i: int, value: float) -> str | None:
-        """Store wheel `i`'s inclination γ [rad]; return a rejection reason or None."""
-        if not math.isfinite(value):
-            return NOT_FINITE
-        if not abs(value) < MAX_CAMBER:
-            return OUT_OF_RANGE
-        self.gamma[i] = value
-        return None
-
-    def set_deflection(self, i: int, value: float, now_ns: int) -> str | None:
-        """Store wheel `i`'s tire deflection ρ [m]; return a rejection reason or None.
-
-        The rate ρ̇ is the difference quotient over the receive times of two consecutive
-        accepted messages (0 when the previous one is older than RATE_WINDOW_NS; kept when
-        both arrive at the same clock time, e.g. within one /clock tick).
-        """
-        if not math.isfinite(value):
-            return NOT_FINITE
-        if abs(value) > MAX_DEFLECTION:
-            return OUT_OF_RANGE
-        gap = now_ns - self.deflection_ns[i]
-        if self.deflection_ns[i] == 0 or gap > RATE_WINDOW_NS or gap < 0:
-            self.rho_dot[i] = 0.0
-        elif gap > 0:
-            self.rho_dot[i] = (value - self.rho[i]) * 1e9 / gap
-        self.rho[i] = value
-        self.deflection_ns[i] = now_ns
-        return None
 
 
 def slip_layout(msg: Float64MultiArray) -> None:
@@ -272,27 +186,3 @@ class WheelOutputs:
         s = self.slip[i]
         s.data = array('d', values)
         return s
-
-
-def to_wheel_center(Fx: float, Fy: float, Mx: float, My: float, Rl: float
-                    ) -> tuple[float, float]:
-    """Transfer Mx, My from the contact point C to the wheel centre (Rl above C along z_W).
-
-    M_centre = M_C + r × F with r = C - centre = (0, 0, -Rl):  Mx + Rl·Fy,  My - Rl·Fx
-    (Mz is unchanged; spec §1.1 axes).
-
-    Parameters
-    ----------
-    Fx, Fy : float
-        Longitudinal and lateral force at C [N].
-    Mx, My : float
-        Overturning and rolling-resistance moment at C [N m].
-    Rl : float
-        Loaded radius [m].
-
-    Returns
-    -------
-    tuple of float
-        (Mx, My) about the wheel centre [N m].
-    """
-    return Mx + Rl * Fy, My - Rl * Fx

@@ -32,6 +32,9 @@ CORE = {
     'pac2002_ros.scenarios': True,
     'pac2002_ros.cli': True,
     'pac2002_ros.__main__': True,
+    'pac2002_ros.wheel_inputs': True,   # the node's and vehicle_sim's wheel pipeline
+    'pac2002_ros.wheels': True,
+    'pac2002_ros.vehicle.tires': True,
     'pac2002_ros.fit': False,  # the fit extra: scipy allowed, ROS not
     'pac2002_ros.plot': False,  # the plot extra: matplotlib allowed, ROS not
 }
