@@ -3,8 +3,9 @@
 A provider has ``wheels``, ``step(k, stamp_ns, odoms) -> list of 6-tuples`` (per wheel the
 force and moment of the road on the wheel at its centre, fixed frame: the node's hub-mode
 ``W/wrench``), ``set_mu(wheel, mu)`` and ``close()``.  :class:`InProcessTires` runs the tire
-node's hub path without DDS: the same model package (``make_model``), the same hub geometry
-(``model/hub.py``) in the same order as ``TireNode`` in hub mode.  The DDS provider lives in
+node's hub path without DDS: the node's own ROS-free wheel pipeline
+(:class:`pac2002_ros.wheels.TireWheels`: hub geometry, vertical load with the E116 terms,
+model step, road wrench at the wheel centre) in the node's order.  The DDS provider lives in
 ``vehicle_sim.py`` (ROS glue).
 """
 
@@ -18,6 +19,7 @@ from typing import Any
 from pac2002_ros.errors import ParamError
 from pac2002_ros.model import read_tir
 from pac2002_ros.vehicle.config import WHEELS, Vehicle
+from pac2002_ros.wheels import TireWheels
 
 DEFAULT_MODEL = 'contact_mass'
 
@@ -81,105 +83,8 @@ def static_loaded_radius(P: Any, Fz: float, preset: str = 'mfeval') -> float:
     return P.UNLOADED_RADIUS - 0.5 * (lo + hi)
 
 
-class HubWheels:
-    """The tire node's per-step hub-input computation for N wheels, without ROS.
-
-    The same calls in the same order as ``TireNode`` with ``W.input: hub`` (node.py:
-    ``_odom_cb``, ``_update_live``, ``_on_timer``, ``_publish``): ``hub_kinematics_one`` on
-    each W/odom, the wheel state held (``ros_io.WheelInputs.set_twist``), Fz from the tire's
-    vertical model with the E116 terms of the previous step's Fx, Fy, one ``step_rows`` of
-    the transient model (spec §1.5 mirrored wheels wrapped in ``MirroredModel``), and
-    ``road_wrench_one`` back to the wheel centre in the fixed frame.
-
-    Parameters
-    ----------
-    params : sequence of TireParams
-        Per wheel.
-    sides : sequence of str
-        'left' / 'right' per wheel ('' = as measured).
-    model : str
-        Transient model name.
-    preset : str
-        'mfeval' or 'pac2002'.
-    road_height : float
-        Road plane z [m].
-    """
-
-    def __init__(self, params, sides, model: str, preset: str = 'mfeval',
-                 road_height: float = 0.0) -> None:
-        from pac2002_ros.model.side import MirroredModel, mirror_flags
-        from pac2002_ros.model.transient import WheelState, make_model
-        from pac2002_ros.model.vertical import VerticalModel
-
-        n = len(params)
-        self.n = n
-        self.params = list(params)
-        self.preset = preset
-        self.road_height = road_height
-        self.mirror = mirror_flags(self.params, sides)
-        self.model = make_model(model, self.params, n_wheels=n, preset=preset)
-        if any(self.mirror):
-            self.model = MirroredModel(self.model, self.mirror)
-        self._vertical_cls = VerticalModel
-        self.vertical = [VerticalModel(P, preset) for P in self.params]
-        self.fz = [0.0] * n
-        self.Vx, self.Vy, self.omega, self.yaw_rate, self.gamma, self.rho, self.rho_dot = (
-            [0.0] * n for _ in range(7))
-        self.wheel = WheelState(self.Vx, self.Vy, self.omega, self.yaw_rate, self.gamma,
-                                self.fz)
-        self.last_fxy = ([0.0] * n, [0.0] * n)
-        self.hub: list[Any] = [None] * n
-        self.last_rows: list[tuple[float, ...]] = [(0.0,) * 13] * n
-
-    def set_params(self, i: int, P: Any) -> None:
-        """Swap wheel `i`'s parameters (states kept; the node's post-set path)."""
-        self.params[i] = P
-        self.model.set_params(i, P)
-        self.vertical[i] = self._vertical_cls(P, self.preset)
-
-    def step(self, dt: float, odoms) -> list[tuple[float, ...]]:
-        """One node step: odometry in, road-on-wheel wrenches (fixed frame, centre) out.
-
-        Parameters
-        ----------
-        dt : float
-            Step [s].
-        odoms : sequence of WheelOdom
-            Per wheel.
-
-        Returns
-        -------
-        list of tuple
-            Per wheel (Fx, Fy, Fz, Mx, My, Mz).
-        """
-        from pac2002_ros.model.hub import hub_kinematics_one, road_wrench_one
-
-        for i, o in enumerate(odoms):
-            k = hub_kinematics_one(o.position, o.orientation, o.linear, o.angular,
-                                   self.road_height, self.params[i].UNLOADED_RADIUS)
-            if not k.valid:
-                raise ValueError(f'wheel {i}: odometry rejected ({o})')
-            self.Vx[i], self.Vy[i], self.omega[i], self.yaw_rate[i] = (
-                k.Vx, k.Vy, k.omega, k.yaw_rate)
-            self.gamma[i], self.rho[i], self.rho_dot[i] = k.gamma, k.rho, k.rho_dot
-            self.hub[i] = (k, o.position)
-        for i in range(self.n):   # Fz from deflection, E116 terms from the last step
-            self.fz[i] = float(self.vertical[i].force(
-                self.rho[i], self.rho_dot[i], self.gamma[i], self.omega[i],
-                self.last_fxy[0][i], self.last_fxy[1][i]))
-        rows = self.model.step_rows(dt, self.wheel)
-        self.last_rows = rows
-        out = []
-        for i, r in enumerate(rows):
-            self.last_fxy[0][i], self.last_fxy[1][i] = r[0], r[1]
-            k, pos = self.hub[i]
-            f, m = road_wrench_one(k.axes, k.contact, pos, r[:3], r[3:6])
-            out.append((*f, *m))
-        return out
-
-
 class InProcessTires:
-    """The tire node's hub-mode computation, called directly (no DDS): :class:`HubWheels`.
+    """The tire node's hub-mode computation, called directly (no DDS): ``TireWheels.step``.
 
     Parameters
     ----------
@@ -201,7 +106,7 @@ class InProcessTires:
         self.dt = dt
         self.base = tire_params(car)
         self.mu = [1.0] * len(WHEELS)
-        self.hub = HubWheels(self.base, car.sides, model, preset=preset)
+        self.pipeline = TireWheels.for_hub(self.base, car.sides, model, preset=preset)
 
     def step(self, k: int, stamp_ns: int, odoms) -> list[tuple[float, ...]]:
         """Wrenches (fixed frame, wheel centre) for the wheel odometry of step `k`.
@@ -211,7 +116,8 @@ class InProcessTires:
         k : int
             Step index (unused in process).
         stamp_ns : int
-            Time of the odometry [ns] (unused in process).
+            Time of the odometry [ns]: the inputs' receive time (nothing in process
+            depends on it).
         odoms : sequence of WheelOdom
             Per wheel in WHEELS order.
 
@@ -220,18 +126,22 @@ class InProcessTires:
         list of tuple
             Per wheel (Fx, Fy, Fz, Mx, My, Mz) [N], [N m].
         """
-        return self.hub.step(self.dt, odoms)
+        return self.pipeline.step(self.dt, odoms, max(stamp_ns, 1))
 
     def slips(self) -> list[tuple[float, float]]:
         """(kappa, alpha) of every wheel at the last step (the node's W/slip values)."""
-        return [(r[6], r[7]) for r in self.hub.last_rows]
+        rows = self.pipeline.last_rows
+        if rows is None:   # before the first step
+            return [(0.0, 0.0)] * len(self.wheels)
+        return [(r[6], r[7]) for r in rows]
 
     def set_mu(self, wheel: str, mu: float) -> None:
         """Friction factor of one wheel (the node's ``W.mu``; no change, no swap, as there)."""
         i = self.wheels.index(wheel)
         if mu != self.mu[i]:
             self.mu[i] = mu
-            self.hub.set_params(i, self.base[i] if mu == 1.0 else with_mu(self.base[i], mu))
+            self.pipeline.set_params(i, self.base[i] if mu == 1.0
+                                     else with_mu(self.base[i], mu))
 
     def close(self) -> None:
         """Nothing to release."""
