@@ -5,15 +5,17 @@ the handling of missing, stale, NaN and out-of-range inputs are documented in RE
 "ROS 2 node"; the conventions live in ros_io.py, the parameters in ros_params.py.
 
 Glue only (STYLE §3.8): subscription callbacks read the serialized messages (ros_wire.py) into
-preallocated per-wheel arrays (zero-order hold, ros_io.WheelInputs); a timer at ``rate_hz``
-takes the node clock (wall or ``use_sim_time``), lets stepping.StepClock decide the steps of
-exactly 1/rate_hz and liveness.Liveness the state of each wheel, steps the model and
-publishes one wrench per wheel per step (every ``wrench_decimation``-th; a slip vector every
-``slip_decimation``-th wrench). Parameter changes are validated as a whole batch and
-committed in one place. All of that runs on the executor thread; a change that needs a new
-model (tire file, model, turn slip, preset) is built on a background thread
-(rebuild.Builder) while the old model steps, and swapped in whole by the timer. The outermost
-layer of every callback logs and continues on any exception (except during shutdown).
+preallocated per-wheel arrays (zero-order hold, wheel_inputs.WheelInputs); a timer at
+``rate_hz`` takes the node clock (wall or ``use_sim_time``), lets stepping.StepClock decide
+the steps of exactly 1/rate_hz and liveness.Liveness the state of each wheel, runs the
+ROS-free wheel pipeline (wheels.TireWheels: hub geometry, loads, model step, output wrenches;
+the in-process vehicle_sim runs the same) and publishes one wrench per wheel per step (every
+``wrench_decimation``-th; a slip vector every ``slip_decimation``-th wrench). Parameter
+changes are validated as a whole batch and committed in one place. All of that runs on the
+executor thread; a change that needs a new model (tire file, model, turn slip, preset) is
+built on a background thread (rebuild.Builder) while the old model steps, and swapped in
+whole by the timer. The outermost layer of every callback logs and continues on any exception
+(except during shutdown).
 """
 
 import argparse
@@ -42,7 +44,6 @@ from rclpy.signals import SignalHandlerOptions
 from pac2002_ros import diagnostics, ros_io, ros_params, ros_wire
 from pac2002_ros.errors import Pac2002Error
 from pac2002_ros.liveness import LIFTED, LIVE, MISSING, STALE, Change, Liveness, Throttle
-from pac2002_ros.model.hub import hub_kinematics_one, road_wrench_one
 from pac2002_ros.rebuild import Builder
 from pac2002_ros.ros_io import (
     INPUT_QOS,
@@ -54,12 +55,12 @@ from pac2002_ros.ros_io import (
     TOPIC_TWIST,
     TOPIC_WRENCH,
     UNREADABLE,
-    WheelInputs,
     WheelOutputs,
     wheel_topic,
 )
 from pac2002_ros.ros_params import NodeConfig
 from pac2002_ros.stepping import STEP_COUNTERS, StepClock
+from pac2002_ros.wheels import ModelFactory, TireWheels, WheelSetup, build_model
 
 NODE_NAME = 'tire_node'
 TOPIC_ODOM = 'odom'                  # hub input: W/odom (nav_msgs/Odometry)
@@ -73,16 +74,7 @@ MODEL_PARAMS = frozenset({ros_params.TIR_FILE, ros_params.TRANSIENT_MODEL,
                           ros_params.TURN_SLIP, ros_params.PRESET})
 MODEL_WHEEL_PARAMS = frozenset({'tir_file', 'side'})   # per wheel, W.<name> (issue 10)
 
-ModelFactory = Callable[..., Any]
-
 __all__ = ['EXECUTORS', 'NODE_NAME', 'TireNode', 'main', 'make_executor', 'spin']
-
-
-def _default_factory(name: str, params: Sequence[Any], **kwargs: Any) -> Any:
-    """``pac2002_ros.model.transient.make_model`` (imported on first use)."""
-    from pac2002_ros.model.transient import make_model
-
-    return make_model(name, params, **kwargs)
 
 
 def _rclpy_odometry(data: bytes) -> ros_wire.Odometry:
@@ -93,13 +85,6 @@ def _rclpy_odometry(data: bytes) -> ros_wire.Odometry:
     return ros_wire.Odometry(m.header.stamp.sec, m.header.stamp.nanosec, m.header.frame_id,
                              m.child_frame_id, p.x, p.y, p.z, q.x, q.y, q.z, q.w,
                              v.x, v.y, v.z, w.x, w.y, w.z)
-
-
-def _model_types() -> tuple[Any, Any]:
-    """``WheelState`` (the model's inputs) and ``TireForces`` (outputs) of the model package."""
-    from pac2002_ros.model.transient import TireForces, WheelState
-
-    return WheelState, TireForces
 
 
 class _RosLogHandler(logging.Handler):
@@ -158,26 +143,20 @@ class TireNode(Node):
         pkg_logger.addHandler(self._log_handler)
         if pkg_logger.level == logging.NOTSET:
             pkg_logger.setLevel(logging.INFO)
-        self._factory = model_factory or _default_factory
+        self._factory = model_factory
         self._builder = Builder(name=f'{node_name}-model-builder')
         try:
             cfg = ros_params.declare(self)
-            self._model = self._build_model(cfg)
-            self._vertical = self._vertical_models(cfg)
+            # held inputs, loads, model, output wrenches of every wheel (ROS-free)
+            self._wheels = TireWheels(self._build_model(cfg), self._wheel_setup(cfg))
         except BaseException:
             self.destroy_node()   # no half-built node left behind (detaches the logging)
             raise
         self._cfg: NodeConfig = cfg
         n = len(cfg.wheels)
         self._n = n
-        self._inputs = inp = WheelInputs(n)
+        self._inputs = self._wheels.inputs   # the road-input callbacks store here
         self._out = WheelOutputs(ros_params.frame_ids(cfg))
-        self._fz = [0.0] * n                # load given to the model this step [N]
-        self._last_fxy = ([0.0] * n, [0.0] * n)  # Fx, Fy of the last step (E116 terms) [N]
-        # One WheelState for the node's life: its lists are updated in place (zero-order hold).
-        wheel_state, tire_forces = _model_types()
-        self._wheel = wheel_state(inp.Vx, inp.Vy, inp.omega, inp.yaw_rate, inp.gamma, self._fz)
-        self._zero_rows = [(0.0,) * len(tire_forces._fields)] * n
         self._liveness = Liveness(n)
         self._live = self._liveness.stepping   # per wheel: stepped (live or lifted); in place
         self._mask = [np.arange(n) == i for i in range(n)]
@@ -219,7 +198,6 @@ class TireNode(Node):
                     (ros_io.Float64, TOPIC_DEFLECTION, self._deflection_cb(i))):
                 self.create_subscription(msg_type, wheel_topic(w, topic), cb, INPUT_QOS,
                                          raw=True)
-        self._last_rows: list[tuple[float, ...]] | None = None
         self.add_pre_set_parameters_callback(self._pre_set)
         self.add_on_set_parameters_callback(self._on_set)
         self.add_post_set_parameters_callback(self._post_set)
@@ -238,7 +216,15 @@ class TireNode(Node):
     @property
     def model(self) -> Any:
         """The tire model in use."""
-        return self._model
+        return self._wheels.model
+
+    @property
+    def _model(self) -> Any:
+        return self._wheels.model
+
+    @_model.setter
+    def _model(self, model: Any) -> None:
+        self._wheels.model = model
 
     @property
     def rebuilding(self) -> bool:
@@ -252,31 +238,21 @@ class TireNode(Node):
 
     def _build_model(self, cfg: NodeConfig) -> Any:
         """Build the model of `cfg` (fresh transient states), mirrored wheels wrapped."""
-        model = self._factory(cfg.transient_model, list(cfg.wheel_params),
-                              n_wheels=len(cfg.wheels), turn_slip=cfg.turn_slip,
-                              preset=cfg.preset)
-        if any(cfg.mirror):   # spec §1.5: W.side differs from the tire's TYRESIDE
-            from pac2002_ros.model.side import MirroredModel
-
-            model = MirroredModel(model, cfg.mirror)
-        return model
+        return build_model(cfg.transient_model, cfg.wheel_params, cfg.mirror,
+                           turn_slip=cfg.turn_slip, preset=cfg.preset, factory=self._factory)
 
     @staticmethod
-    def _vertical_models(cfg: NodeConfig) -> list[Any]:
-        """VerticalModel per wheel in ``deflection`` or hub mode (None for ``load`` wheels)."""
-        from pac2002_ros.model.vertical import VerticalModel
-
-        return [VerticalModel(p, cfg.preset) if v == 'deflection' or m == 'hub' else None
-                for p, v, m in zip(cfg.wheel_params, cfg.vertical, cfg.input, strict=True)]
+    def _wheel_setup(cfg: NodeConfig) -> WheelSetup:
+        """Return the wheel pipeline's settings of `cfg`."""
+        return WheelSetup(cfg.wheel_params, cfg.input, cfg.vertical, cfg.preset,
+                          cfg.road_height, cfg.output_point)
 
     def _settings(self, cfg: NodeConfig) -> None:
         """Take over the step settings of `cfg` (executor thread)."""
         self._steps.max_catchup_ns = round(cfg.max_catchup * _NS)
         self._steps.wrench_decimation = cfg.wrench_decimation
         self._timeout_ns = round(cfg.input_timeout * _NS)
-        # Fz from W/load; else from the deflection (W/deflection or the hub geometry)
-        self._by_load = [v == 'load' and m == 'road'
-                         for v, m in zip(cfg.vertical, cfg.input, strict=True)]
+        self._wheels.configure(self._wheel_setup(cfg))   # vertical models of changed tires
 
     def set_parameters_atomically(self, parameter_list: list[Any]) -> SetParametersResult:
         """As rclpy's, naming the undeclared parameters (rclpy 7.1.6 reports an empty list).
@@ -464,9 +440,6 @@ class TireNode(Node):
         frames = self._frames(cand)
         if frames != self._frames(old):
             self._out.set_frames(frames)
-        if (model is not None or cand.wheel_params != old.wheel_params
-                or cand.vertical != old.vertical or cand.preset != old.preset):
-            self._vertical = self._vertical_models(cand)
         self._settings(cand)
         self._cfg = cand
 
@@ -548,29 +521,19 @@ class TireNode(Node):
 
     def _update_live(self, now: int) -> None:
         """Classify every wheel (liveness.py), reset those that start or stop; set Fz."""
-        cfg, inp, by_load = self._cfg, self._inputs, self._by_load
-        n = self._n
-        src = [inp.load_ns[i] if by_load[i] else inp.deflection_ns[i] for i in range(n)]
-        contact = [(inp.Fz[i] if by_load[i] else inp.rho[i]) > 0.0 for i in range(n)]
-        for c in self._liveness.update(now, self._timeout_ns, inp.twist_ns, src, contact):
+        cfg = self._cfg
+        twist_ns, vertical_ns, contact = self._wheels.liveness_inputs()
+        for c in self._liveness.update(now, self._timeout_ns, twist_ns, vertical_ns, contact):
             if c.reset:
                 self._model.reset(self._mask[c.i])
             self._announce(c)
-        state, live, fz = self._liveness.state, self._live, self._fz
-        for i in range(n):
-            if state[i] == MISSING:
+        for i, state in enumerate(self._liveness.state):
+            if state == MISSING:
                 w = cfg.wheels[i]
                 need = (f'{w}/{TOPIC_ODOM}' if cfg.input[i] == 'hub'
                         else f'{w}/{TOPIC_TWIST} and {w}/{cfg.vertical[i]}')
                 self._warn('missing', i, f'{w}: waiting for {need}; publishing a zero wrench')
-            if not live[i]:
-                fz[i] = 0.0
-            elif by_load[i]:
-                fz[i] = inp.Fz[i]
-            else:   # Fz from deflection (vertical.py), E116 terms from the last step
-                fz[i] = float(self._vertical[i].force(
-                    inp.rho[i], inp.rho_dot[i], inp.gamma[i], inp.omega[i],
-                    self._last_fxy[0][i], self._last_fxy[1][i]))
+        self._wheels.set_loads(self._live)   # Fz of the stepped wheels, 0 for the others
 
     def _announce(self, c: Change) -> None:
         """Log a wheel's liveness change."""
@@ -624,11 +587,11 @@ class TireNode(Node):
         t_cpu = time.perf_counter()
         h = clock.period_ns
         dt, t0, publish = h / _NS, tick.t0_ns, tick.publish
-        wheel, step = self._wheel, self._step_rows
+        step = self._wheels.step_rows
         try:
             for k in range(1, tick.n + 1):
                 try:
-                    rows = step(dt, wheel)
+                    rows = step(dt)
                 except Exception as err:   # a model failure must not stop the node
                     if not self.context.ok():
                         return
@@ -643,42 +606,25 @@ class TireNode(Node):
         self._step_times.append(time.perf_counter() - t_cpu)
         clock.commit(tick)   # the model time last: whoever sees it also sees the steps
 
-    def _step_rows(self, dt: float, wheel: Any) -> list[tuple[float, ...]]:
-        """One model step as per-wheel rows of the TireForces fields.
-
-        ``step_rows`` of the package's models; any other model's ``step`` (TireForces of
-        arrays, e.g. a test double) is converted.
-        """
-        model = self._model
-        fast = getattr(model, 'step_rows', None)
-        if fast is not None:
-            return fast(dt, wheel)
-        return list(zip(*(np.asarray(f, dtype=float).tolist() for f in model.step(dt, wheel)),
-                        strict=True))
-
     def _publish(self, stamp: int, rows: list[tuple[float, ...]]) -> None:
         """Publish one wrench (and maybe one slip) per wheel; never a non-finite number."""
         sec, nanosec = divmod(stamp, _NS)
         cfg, out, live, pubs = self._cfg, self._out, self._live, self._wrench_pubs
         fill = out.fill_wrench
-        center = cfg.output_point == 'wheel_center'
-        hub = self._hub
         dec = cfg.slip_decimation
         slip = dec > 0 and self.stats['published'] % dec == 0
-        self._last_rows = rows
-        fxy = self._last_fxy
+        wheels = self._wheels
+        wheels.record(rows)   # Fx, Fy of the published step: the next loads' E116 terms
+        wrench = wheels.wrench
         for i, r in enumerate(rows):
-            Fx, Fy, Fz, Mx, My, Mz = v = r[:6]
-            fxy[0][i], fxy[1][i] = Fx, Fy
+            Fx, Fy, Fz, Mx, My, Mz = r[:6]
             Rl = r[12]
             if not live[i]:
                 v = (0.0,) * 6
             elif (Fx + Fy + Fz + Mx + My + Mz + Rl) * 0.0 != 0.0:     # NaN or Inf somewhere
-                v = self._nonfinite(i, v)
-            elif hub[i] is not None:   # hub input: road on wheel, at the centre, fixed frame
-                v = self._hub_wrench(i, v)
-            elif center:
-                v = (Fx, Fy, Fz, *ros_io.to_wheel_center(Fx, Fy, Mx, My, Rl), Mz)
+                v = self._nonfinite(i, r[:6])
+            else:   # hub: road on wheel at the centre, fixed frame; road: at C or the centre
+                v = wrench(i, r)
             pubs[i].publish(fill(i, sec, nanosec, *v))
             if slip:
                 s = (*r[6:12], Rl) if live[i] else (0.0,) * 7
@@ -695,7 +641,7 @@ class TireNode(Node):
         self.get_logger().error(f'tire model step failed: {type(err).__name__}: {err}; '
                                 'published zeros, transient states reset',
                                 throttle_duration_sec=WARN_PERIOD_S)
-        return self._zero_rows
+        return self._wheels.zero_rows
 
     def _nonfinite(self, i: int, v: tuple[float, ...]) -> tuple[float, ...]:
         """Last guard: a non-finite model output becomes a zero wrench and a state reset."""
@@ -712,8 +658,6 @@ class TireNode(Node):
     def _init_hub_and_diagnostics(self, cfg: NodeConfig) -> None:
         """State of the hub-input wheels and of /diagnostics (called once from __init__)."""
         n = len(cfg.wheels)
-        # per hub wheel: (HubKinematics, wheel-centre position) of the last accepted W/odom
-        self._hub: list[Any] = [None] * n
         self._hub_frame = [''] * n          # header.frame_id of the last accepted W/odom
         self._wheel_rejected = [0] * n
         self._wheel_errors = [0] * n
@@ -737,38 +681,19 @@ class TireNode(Node):
         return cb
 
     def _take_odom(self, i: int, data: bytes) -> None:
-        """Read W/odom, compute the wheel's tire inputs (model/hub.py) and hold them."""
+        """Read W/odom and hold the wheel's tire inputs (wheels.TireWheels.take_odom)."""
         o = ros_wire.parse_odometry(data, _rclpy_odometry)
         if o is None:   # unreadable bytes: a rejected message
             self._rejected(i, TOPIC_ODOM, UNREADABLE, f'{len(data)} bytes')
             return
-        pos, quat = (o.px, o.py, o.pz), (o.qx, o.qy, o.qz, o.qw)
-        cfg, inp = self._cfg, self._inputs
-        k = hub_kinematics_one(pos, quat, (o.vx, o.vy, o.vz), (o.wx, o.wy, o.wz),
-                               cfg.road_height, cfg.wheel_params[i].UNLOADED_RADIUS)
-        if not k.valid:
-            self._rejected(i, TOPIC_ODOM, 'not finite, overflowing, or not a unit quaternion',
-                           f'position={pos} orientation={quat}')
+        bad = self._wheels.take_odom(i, (o.px, o.py, o.pz), (o.qx, o.qy, o.qz, o.qw),
+                                     (o.vx, o.vy, o.vz), (o.wx, o.wy, o.wz), self._rx_ns)
+        if bad is not None:
+            self._rejected(i, TOPIC_ODOM, bad.reason, bad.value)
             return
-        reason = inp.set_twist(i, k.Vx, k.Vy, k.omega, k.yaw_rate, self._rx_ns)
-        if reason is not None:
-            self._rejected(i, TOPIC_ODOM, reason,
-                           f'Vx={k.Vx} Vy={k.Vy} Ω={k.omega} ψ̇={k.yaw_rate}')
-            return
-        inp.gamma[i] = k.gamma
-        inp.rho[i] = k.rho          # 0 when lifted: no contact, Fz = 0 (model states reset)
-        inp.rho_dot[i] = k.rho_dot
-        inp.deflection_ns[i] = self._rx_ns
-        self._hub[i] = (k, pos)
         if o.frame_id != self._hub_frame[i]:
             self._hub_frame[i] = o.frame_id
-            self._out.set_frames(self._frames(cfg))
-
-    def _hub_wrench(self, i: int, v: tuple[float, ...]) -> tuple[float, ...]:
-        """Model wrench at C (contact axes) -> road on wheel at the centre, fixed frame."""
-        k, pos = self._hub[i]
-        f, m = road_wrench_one(k.axes, k.contact, pos, v[:3], v[3:6])
-        return (*f, *m)
+            self._out.set_frames(self._frames(self._cfg))
 
     def _on_diagnostics(self) -> None:
         """Publish /diagnostics: one status per wheel and one for the node (steady 1 Hz)."""
@@ -780,7 +705,7 @@ class TireNode(Node):
     def _publish_diagnostics(self) -> None:
         cfg, book = self._cfg, self._status_book
         statuses = []
-        fz, state = self._fz, self._liveness.state
+        fz, state = self._wheels.fz, self._liveness.state
         for i in range(self._n):
             slips = self._last_slips(i)
             side = cfg.side[i] or f'as measured ({cfg.wheel_tires[i].TYRESIDE})'
@@ -809,7 +734,7 @@ class TireNode(Node):
 
     def _last_slips(self, i: int) -> tuple[float, float]:
         """kappa, alpha of wheel `i` at the last step (0 before the first)."""
-        last = self._last_rows
+        last = self._wheels.last_rows
         return (last[i][6], last[i][7]) if last is not None and self._live[i] else (0.0, 0.0)
 
     def destroy_node(self) -> None:
