@@ -587,7 +587,7 @@ class TireNode(Node):
         t_cpu = time.perf_counter()
         h = clock.period_ns
         dt, t0, publish = h / _NS, tick.t0_ns, tick.publish
-        step = self._wheels.step_rows
+        step = self._step_rows
         try:
             for k in range(1, tick.n + 1):
                 try:
@@ -605,6 +605,10 @@ class TireNode(Node):
             raise
         self._step_times.append(time.perf_counter() - t_cpu)
         clock.commit(tick)   # the model time last: whoever sees it also sees the steps
+
+    def _step_rows(self, dt: float) -> list[tuple[float, ...]]:
+        """One model step of the held inputs (wheels.TireWheels.step_rows; bench_node times it)."""
+        return self._wheels.step_rows(dt)
 
     def _publish(self, stamp: int, rows: list[tuple[float, ...]]) -> None:
         """Publish one wrench (and maybe one slip) per wheel; never a non-finite number."""
