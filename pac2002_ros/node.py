@@ -18,12 +18,9 @@ whole by the timer. The outermost layer of every callback logs and continues on 
 (except during shutdown).
 """
 
-import argparse
 from collections.abc import Callable, Sequence
 import logging
-import signal
 import sys
-import threading
 import time
 import traceback
 from typing import Any, NamedTuple
@@ -32,14 +29,11 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
-import rclpy
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException, ParameterNotDeclaredException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.serialization import deserialize_message
-from rclpy.signals import SignalHandlerOptions
 
 from pac2002_ros import diagnostics, ros_io, ros_params, ros_wire
 from pac2002_ros.errors import Pac2002Error
@@ -58,6 +52,7 @@ from pac2002_ros.ros_io import (
     WheelOutputs,
     wheel_topic,
 )
+from pac2002_ros.ros_main import EXECUTORS, make_executor, run, spin
 from pac2002_ros.ros_params import NodeConfig
 from pac2002_ros.stepping import STEP_COUNTERS, StepClock
 from pac2002_ros.wheels import ModelFactory, TireWheels, WheelSetup, build_model
@@ -65,9 +60,7 @@ from pac2002_ros.wheels import ModelFactory, TireWheels, WheelSetup, build_model
 NODE_NAME = 'tire_node'
 TOPIC_ODOM = 'odom'                  # hub input: W/odom (nav_msgs/Odometry)
 TOPIC_DIAGNOSTICS = '/diagnostics'
-EXECUTORS = ('events', 'single')
 WARN_PERIOD_S = 5.0          # throttle of the per-wheel input warnings [s] (steady time)
-SPIN_BATCH = 1000            # spin_once calls between two Context.ok() checks (node.spin)
 _NS = 1_000_000_000
 # parameters whose change needs a new model: built off the executor thread
 MODEL_PARAMS = frozenset({ros_params.TIR_FILE, ros_params.TRANSIENT_MODEL,
@@ -748,97 +741,8 @@ class TireNode(Node):
         super().destroy_node()
 
 
-def make_executor(kind: str = 'events', context: Any = None) -> Any:
-    """Return an executor: ``'events'`` (rclpy.experimental.EventsExecutor) or ``'single'``.
-
-    The EventsExecutor needs about half the CPU at 1 kHz, but on rclpy 7.1.6 a call into it
-    from another thread of the same process (a service call, a publish to one of its
-    subscriptions) never completes: use it only when everything runs on its thread.
-    """
-    if kind == 'events':
-        from rclpy.experimental import EventsExecutor
-
-        return EventsExecutor(context=context)
-    if kind == 'single':
-        return SingleThreadedExecutor(context=context)
-    raise ValueError(f'executor must be one of {EXECUTORS}, got {kind!r}')
-
-
-def spin(executor: Any, context: Any = None, stop: threading.Event | None = None) -> None:
-    """Spin `executor` until its context shuts down (or `stop` is set).
-
-    A ``spin_once`` loop: on rclpy 7.1.6 ``EventsExecutor.spin()`` did not fire timers in our
-    runs (a 1 kHz timer stayed silent for seconds), while ``spin_once`` serves them at the full
-    rate.  The loop watches a flag set by the context's shutdown callback (``Context.ok()``
-    takes two locks: ~2 % of a core at 1 kHz) and re-checks ``ok()`` every SPIN_BATCH calls.
-    """
-    ctx = context if context is not None else rclpy.get_default_context()
-    down = []
-    ctx.on_shutdown(lambda: down.append(True))
-    stopped = stop.is_set if stop is not None else (lambda: False)
-    spin_once = executor.spin_once
-    while not down and not stopped() and ctx.ok():
-        try:
-            for _ in range(SPIN_BATCH):
-                spin_once(timeout_sec=0.5)
-                if down or stopped():
-                    break
-        except Exception:
-            if ctx.ok() and not stopped():
-                raise
-            break   # a callback that raced with shutdown
-
-
-class _Signals:
-    """SIGINT and SIGTERM as a stop request: no exception is raised inside a callback.
-
-    rclpy's own handlers are off (``SignalHandlerOptions.NO``): Python's default SIGINT
-    handler raised KeyboardInterrupt wherever the main thread was, often inside the timer
-    callback (the EventsExecutor then logged ``[FATAL] ... Exception in 'timers' callback``
-    and a traceback). Here a signal sets :attr:`stop`, which ends :func:`spin` after the
-    callback in progress. Before spinning (startup), a signal aborts with KeyboardInterrupt
-    (caught by :func:`main`); while cleaning up it is ignored; a third signal while spinning
-    raises KeyboardInterrupt (a callback that never returns).
-    """
-
-    def __init__(self) -> None:
-        self.stop = threading.Event()
-        self.phase = 'start'           # 'start' | 'spin' | 'stop'
-        self._count = 0
-        self._old: dict[int, Any] = {}
-
-    def install(self) -> bool:
-        """Install the handlers (main thread only); return False when they could not be."""
-        if threading.current_thread() is not threading.main_thread():
-            return False
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            self._old[sig] = signal.signal(sig, self._handle)
-        return True
-
-    def restore(self) -> None:
-        """Put the previous handlers back."""
-        for sig, old in self._old.items():
-            signal.signal(sig, old)
-        self._old.clear()
-
-    def _handle(self, signum: int, frame: Any) -> None:
-        self._count += 1
-        self.stop.set()
-        if self.phase == 'start' or (self.phase == 'spin' and self._count >= 3):
-            raise KeyboardInterrupt
-
-
-def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
-        prog='tire_node', description='PAC2002 tire-force node (parameters: --ros-args -p '
-        'name:=value or --params-file; see README "ROS 2 node").')
-    p.add_argument('--executor', choices=EXECUTORS, default='events',
-                   help='events (default: least CPU) or single (SingleThreadedExecutor)')
-    return p
-
-
 def main(args: Sequence[str] | None = None) -> int:
-    """Run the tire node until Ctrl-C or shutdown (the Jazzy ``main`` of ros2/demos).
+    """Run the tire node until Ctrl-C or shutdown (``ros_main.run``).
 
     Parameters
     ----------
@@ -850,34 +754,7 @@ def main(args: Sequence[str] | None = None) -> int:
     int
         0 on a normal end, 2 on an invalid startup parameter or tire file.
     """
-    argv = list(sys.argv if args is None else args)
-    opts = _parser().parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
-    signals = _Signals()
-    own = signals.install()
-    node = None
-    code = 0
-    try:
-        rclpy.init(args=argv, signal_handler_options=(
-            SignalHandlerOptions.NO if own else SignalHandlerOptions.ALL))
-        node = TireNode()
-        executor = make_executor(opts.executor)
-        executor.add_node(node)
-        signals.phase = 'spin'
-        spin(executor, stop=signals.stop)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (Pac2002Error, ParameterException) as err:
-        print(f'tire_node: error: {err}', file=sys.stderr)
-        code = 2
-    finally:
-        signals.phase = 'stop'
-        try:
-            if node is not None:
-                node.destroy_node()
-            rclpy.try_shutdown()
-        finally:
-            signals.restore()
-    return code
+    return run(TireNode, args)
 
 
 if __name__ == '__main__':
