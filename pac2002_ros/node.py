@@ -18,7 +18,7 @@ whole by the timer. The outermost layer of every callback logs and continues on 
 (except during shutdown).
 """
 
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 import logging
 import sys
 import time
@@ -26,29 +26,23 @@ import traceback
 from typing import Any, NamedTuple
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from nav_msgs.msg import Odometry
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock, ClockType
 from rclpy.exceptions import ParameterException, ParameterNotDeclaredException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.serialization import deserialize_message
 
-from pac2002_ros import diagnostics, ros_io, ros_params, ros_wire
+from pac2002_ros import diagnostics, ros_io, ros_params
 from pac2002_ros.errors import Pac2002Error
 from pac2002_ros.liveness import LIFTED, LIVE, MISSING, STALE, Change, Liveness, Throttle
 from pac2002_ros.rebuild import Builder
+from pac2002_ros.ros_inputs import TOPIC_ODOM, InputCallbacks
 from pac2002_ros.ros_io import (
-    INPUT_QOS,
     OUTPUT_QOS,
-    TOPIC_CAMBER,
-    TOPIC_DEFLECTION,
-    TOPIC_LOAD,
     TOPIC_SLIP,
     TOPIC_TWIST,
     TOPIC_WRENCH,
-    UNREADABLE,
     WheelOutputs,
     wheel_topic,
 )
@@ -58,7 +52,6 @@ from pac2002_ros.stepping import STEP_COUNTERS, StepClock
 from pac2002_ros.wheels import ModelFactory, TireWheels, WheelSetup, build_model
 
 NODE_NAME = 'tire_node'
-TOPIC_ODOM = 'odom'                  # hub input: W/odom (nav_msgs/Odometry)
 TOPIC_DIAGNOSTICS = '/diagnostics'
 WARN_PERIOD_S = 5.0          # throttle of the per-wheel input warnings [s] (steady time)
 _NS = 1_000_000_000
@@ -68,16 +61,6 @@ MODEL_PARAMS = frozenset({ros_params.TIR_FILE, ros_params.TRANSIENT_MODEL,
 MODEL_WHEEL_PARAMS = frozenset({'tir_file', 'side'})   # per wheel, W.<name> (issue 10)
 
 __all__ = ['EXECUTORS', 'NODE_NAME', 'TireNode', 'main', 'make_executor', 'spin']
-
-
-def _rclpy_odometry(data: bytes) -> ros_wire.Odometry:
-    """Read an Odometry with rclpy (the kinds ros_wire leaves to it, ros_wire.OTHER_KINDS)."""
-    m = deserialize_message(data, Odometry)
-    p, q = m.pose.pose.position, m.pose.pose.orientation
-    v, w = m.twist.twist.linear, m.twist.twist.angular
-    return ros_wire.Odometry(m.header.stamp.sec, m.header.stamp.nanosec, m.header.frame_id,
-                             m.child_frame_id, p.x, p.y, p.z, q.x, q.y, q.z, q.w,
-                             v.x, v.y, v.z, w.x, w.y, w.z)
 
 
 class _RosLogHandler(logging.Handler):
@@ -106,7 +89,7 @@ class _Batch(NamedTuple):
     old: dict[str, Any]         # the values before, to revert to if the build fails
 
 
-class TireNode(Node):
+class TireNode(InputCallbacks, Node):
     """Tire forces of N wheels from their wheel states (README "ROS 2 node").
 
     Parameters
@@ -174,23 +157,12 @@ class TireNode(Node):
         self._reverting = False
         self._wrench_pubs = []
         self._slip_pubs = []
-        for i, w in enumerate(cfg.wheels):
+        for w in cfg.wheels:
             self._wrench_pubs.append(self.create_publisher(
                 ros_io.WrenchStamped, wheel_topic(w, TOPIC_WRENCH), OUTPUT_QOS))
             self._slip_pubs.append(self.create_publisher(
                 ros_io.Float64MultiArray, wheel_topic(w, TOPIC_SLIP), OUTPUT_QOS))
-            if cfg.input[i] == 'hub':   # the wheel body's pose and twist (README)
-                self.create_subscription(Odometry, wheel_topic(w, TOPIC_ODOM),
-                                         self._odom_cb(i), INPUT_QOS, raw=True)
-                continue
-            # raw (serialized) inputs: ros_wire reads the few doubles needed (~1 µs)
-            for msg_type, topic, cb in (
-                    (ros_io.TwistStamped, TOPIC_TWIST, self._twist_cb(i)),
-                    (ros_io.Float64, TOPIC_LOAD, self._load_cb(i)),
-                    (ros_io.Float64, TOPIC_CAMBER, self._camber_cb(i)),
-                    (ros_io.Float64, TOPIC_DEFLECTION, self._deflection_cb(i))):
-                self.create_subscription(msg_type, wheel_topic(w, topic), cb, INPUT_QOS,
-                                         raw=True)
+        self._subscribe_inputs(cfg)
         self.add_pre_set_parameters_callback(self._pre_set)
         self.add_on_set_parameters_callback(self._on_set)
         self.add_post_set_parameters_callback(self._post_set)
@@ -459,56 +431,9 @@ class TireNode(Node):
         if self._throttle((kind, i)):
             self.get_logger().warning(text)
 
-    def _rejected(self, i: int, topic: str, reason: str, value: Any) -> None:
-        """Count and report a rejected input message (throttled)."""
-        self.stats['rejected'] += 1
-        self._wheel_rejected[i] += 1
-        self._warn('in:' + topic, i, f'{wheel_topic(self._cfg.wheels[i], topic)}: {reason} '
-                   f'({value}); message ignored, last good value kept')
-
     def _now_ns(self) -> int:
         """Node-clock time [ns] (ROS time under use_sim_time)."""
         return self.get_clock().now().nanoseconds
-
-    def _input_cb(self, i: int, topic: str, parse: Callable[[bytes], Any],
-                  store: Callable[[int, Any], str | None], show: Callable[[Any], str]
-                  ) -> Callable[[bytes], None]:
-        """Raw subscription callback: read (ros_wire), check and store (WheelInputs)."""
-        rejected = self._rejected
-
-        def cb(data: bytes) -> None:
-            try:
-                v = parse(data)
-                if v is None:
-                    rejected(i, topic, UNREADABLE, f'{len(data)} bytes')
-                    return
-                reason = store(i, v)
-                if reason is not None:
-                    rejected(i, topic, reason, show(v))
-            except Exception as err:   # the outermost layer: log and run on
-                self._failed(f'{wheel_topic(self._cfg.wheels[i], topic)} callback', err)
-        return cb
-
-    def _twist_cb(self, i: int) -> Callable[[bytes], None]:
-        set_twist = self._inputs.set_twist
-        return self._input_cb(i, TOPIC_TWIST, ros_io.parse_twist,
-                              lambda i, v: set_twist(i, *v, self._rx_ns),
-                              lambda v: 'Vx={} Vy={} Ω={} ψ̇={}'.format(*v))
-
-    def _load_cb(self, i: int) -> Callable[[bytes], None]:
-        set_load = self._inputs.set_load
-        return self._input_cb(i, TOPIC_LOAD, ros_io.parse_float64,
-                              lambda i, v: set_load(i, v, self._rx_ns), lambda v: f'Fz={v} N')
-
-    def _camber_cb(self, i: int) -> Callable[[bytes], None]:
-        return self._input_cb(i, TOPIC_CAMBER, ros_io.parse_float64, self._inputs.set_camber,
-                              lambda v: f'γ={v} rad')
-
-    def _deflection_cb(self, i: int) -> Callable[[bytes], None]:
-        set_deflection = self._inputs.set_deflection   # the true clock: the rate needs it
-        return self._input_cb(i, TOPIC_DEFLECTION, ros_io.parse_float64,
-                              lambda i, v: set_deflection(i, v, max(self._now_ns(), 1)),
-                              lambda v: f'ρ={v} m')
 
     # ----------------------------------------------------------------- stepping
 
@@ -668,29 +593,6 @@ class TireNode(Node):
         """header.frame_id per wheel: ros_params.frame_ids, the W/odom frame for hub wheels."""
         return tuple(self._hub_frame[i] if cfg.input[i] == 'hub' and self._hub_frame[i] else f
                      for i, f in enumerate(ros_params.frame_ids(cfg)))
-
-    def _odom_cb(self, i: int) -> Callable[[bytes], None]:
-        def cb(data: bytes) -> None:
-            try:
-                self._take_odom(i, data)
-            except Exception as err:   # the outermost layer: log and run on
-                self._failed(f'{wheel_topic(self._cfg.wheels[i], TOPIC_ODOM)} callback', err)
-        return cb
-
-    def _take_odom(self, i: int, data: bytes) -> None:
-        """Read W/odom and hold the wheel's tire inputs (wheels.TireWheels.take_odom)."""
-        o = ros_wire.parse_odometry(data, _rclpy_odometry)
-        if o is None:   # unreadable bytes: a rejected message
-            self._rejected(i, TOPIC_ODOM, UNREADABLE, f'{len(data)} bytes')
-            return
-        bad = self._wheels.take_odom(i, (o.px, o.py, o.pz), (o.qx, o.qy, o.qz, o.qw),
-                                     (o.vx, o.vy, o.vz), (o.wx, o.wy, o.wz), self._rx_ns)
-        if bad is not None:
-            self._rejected(i, TOPIC_ODOM, bad.reason, bad.value)
-            return
-        if o.frame_id != self._hub_frame[i]:
-            self._hub_frame[i] = o.frame_id
-            self._out.set_frames(self._frames(self._cfg))
 
     def _on_diagnostics(self) -> None:
         """Publish /diagnostics: one status per wheel and one for the node (steady 1 Hz)."""
