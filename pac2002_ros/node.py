@@ -16,6 +16,12 @@ executor thread; a change that needs a new model (tire file, model, turn slip, p
 built on a background thread (rebuild.Builder) while the old model steps, and swapped in
 whole by the timer. The outermost layer of every callback logs and continues on any exception
 (except during shutdown).
+
+The parts of :class:`TireNode`, one job each: this module (construction, configuration
+commit, the step timer, liveness, publishing, /diagnostics), ros_inputs.py (the input
+subscriptions), ros_changes.py (the parameter callbacks and off-thread model builds),
+ros_main.py (executor, spin loop, signals, ``main``); the ROS-free logic in wheels.py,
+wheel_inputs.py, stepping.py, liveness.py, rebuild.py and diagnostics.py.
 """
 
 from collections.abc import Sequence
@@ -233,7 +239,7 @@ class TireNode(InputCallbacks, ParameterChanges, Node):
             self.get_logger().error(f'{where} raised ({n} time(s) since the last report); '
                                     f'the node runs on:\n{tb}')
 
-    # ----------------------------------------------------------------- inputs
+    # ----------------------------------------------------------------- logging, clock
 
     def _warn(self, kind: str, i: int, text: str) -> None:
         """Log a warning for (kind, wheel) at most once every WARN_PERIOD_S."""
@@ -384,10 +390,10 @@ class TireNode(InputCallbacks, ParameterChanges, Node):
                                 throttle_duration_sec=WARN_PERIOD_S)
         return (0.0,) * 6
 
-    # ----------------------------------------------------------------- hub input (issue 10)
+    # ----------------------------------------------------------------- frames, /diagnostics
 
     def _init_hub_and_diagnostics(self, cfg: NodeConfig) -> None:
-        """State of the hub-input wheels and of /diagnostics (called once from __init__)."""
+        """Hub wheels' frames, per-wheel counters and /diagnostics (once, from __init__)."""
         n = len(cfg.wheels)
         self._hub_frame = [''] * n          # header.frame_id of the last accepted W/odom
         self._wheel_rejected = [0] * n
