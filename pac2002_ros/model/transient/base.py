@@ -205,19 +205,45 @@ class TireLaw:
 
 
 class WheelConst:
-    """Per-wheel constants and callables derived once from the parameters (``set_params``)."""
+    """Per-wheel constants and callables derived once from the parameters (``set_params``).
+
+    The callables of the Python path (``row``, ``law``, ``radius``, ``slips``) are built on
+    first use: a model that steps compiled never needs them (nor their kernels).
+    """
 
     def __init__(self, P, mode: Mode, law: TireLaw, C: tuple) -> None:
         self.P = P
         self.M = mode
-        self.row = law.bind(P, mode)            # the law bound to (P, mode): TireLaw.bind
-        self.law = law_hook(self.row)           # ... as wheel_step calls it
-        self.radius = law.bind_radius(P, mode)  # Re, R_omega (E19-E21)
-        fn = compiled(P, mode, 'kinematics.wheel_slips') or wheel_slips
-        self.slips = functools.partial(_slips_hook, fn)  # E2-E8
+        self._tire_law = law
         self.turn_slip = mode.turn_slip
         self.C = C                              # the model's Const (plain floats)
         self.R0 = P.UNLOADED_RADIUS
+
+    @functools.cached_property
+    def row(self):
+        """The law bound to (P, mode): ``TireLaw.bind``."""
+        return self._tire_law.bind(self.P, self.M)
+
+    @functools.cached_property
+    def law(self):
+        """``row`` as ``wheel_step`` calls it."""
+        return law_hook(self.row)
+
+    @functools.cached_property
+    def radius(self):
+        """Re, R_omega (E19-E21) as ``wheel_step`` calls it."""
+        return self._tire_law.bind_radius(self.P, self.M)
+
+    @functools.cached_property
+    def slips(self):
+        """E2-E8 as ``wheel_step`` calls it."""
+        fn = compiled(self.P, self.M, 'kinematics.wheel_slips') or wheel_slips
+        return functools.partial(_slips_hook, fn)
+
+    def prepare(self) -> None:
+        """Build the Python-path callables now (before stepping on a thread that must not)."""
+        for _ in (self.law, self.radius, self.slips):
+            pass
 
 
 def _slips_hook(fn, _P, Vx, Vy, omega, yaw_rate, gamma, Re, eps_g, v_low):
@@ -409,14 +435,18 @@ class TransientModel:
     def _replan(self, build: bool) -> None:
         """Step compiled if every wheel can (``build``: load or compile the kernel now)."""
         self._fast = None
-        if not kernels.available():
-            return
-        from pac2002_ros.model.transient import compiled as cstep
+        if kernels.available():
+            from pac2002_ros.model.transient import compiled as cstep
 
-        fast = cstep.plan(self, build)
-        if fast is not None:
-            fast.load_states(self._state)
-            self._fast = fast
+            fast = cstep.plan(self, build)
+            if fast is not None:
+                fast.load_states(self._state)
+                self._fast = fast
+                return
+        for c, o in zip(self._const, self._old, strict=True):   # the Python path's callables
+            c.prepare()
+            if o is not None:
+                o.prepare()
 
     def _step_python(self, dt: float, cols: list[list[float]]) -> list:
         rows = []
