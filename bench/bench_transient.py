@@ -41,15 +41,20 @@ def wheel_inputs(params) -> WheelState:
                       np.array([0.02, -0.01, 0.0, 0.0]), np.full(4, params.FNOMIN))
 
 
+BLOCK = 20   # steps timed together (the clock call would be ~2 % of a compiled step)
+
+
 def median_step_us(model, wheel: WheelState, steps: int) -> float:
-    """Median wall time of one ``model.step`` [us]."""
+    """Median over blocks of BLOCK consecutive steps: wall time of one ``model.step`` [us]."""
     for _ in range(200):
         model.step(1e-3, wheel)
-    times = np.empty(steps)
-    for i in range(steps):
+    n = max(steps // BLOCK, 5)
+    times = np.empty(n)
+    for i in range(n):
         t0 = time.perf_counter()
-        model.step(1e-3, wheel)
-        times[i] = time.perf_counter() - t0
+        for _ in range(BLOCK):
+            model.step(1e-3, wheel)
+        times[i] = (time.perf_counter() - t0) / BLOCK
     return float(np.median(times)) * 1e6
 
 
@@ -74,7 +79,8 @@ def main() -> None:
     wheel = wheel_inputs(params)
     backends = ['python', 'compiled'] if kernels._numba() is not None else ['python']
     blk = scalar_block_s()
-    print(f'tyre: {args.tir}; 4 wheels; median of {args.steps} steps; scalar MF block '
+    print(f'tyre: {args.tir}; 4 wheels; {args.steps} steps, median over blocks of {BLOCK}; '
+          f'scalar MF block '
           f'{blk * 1e9:.0f} ns (the unit below; a shared machine adds noise)')
     M = Mode.transient(True)
     for name in backends:
