@@ -9,6 +9,7 @@ for large N (backend ``NP``); both run the same formula code.
 from __future__ import annotations
 
 import functools
+import math
 import operator
 from typing import Any, NamedTuple
 
@@ -309,31 +310,53 @@ def _rows(params, M: Mode, cols: Array, omega_given: bool, phi) -> Array:
     return out
 
 
+_NDARRAY = np.ndarray
 _INPUT_NAMES = ('Fz', 'kappa', 'alpha', 'gamma', 'phit', 'Vx', 'P', 'omega')
 
 
-def _inputs(Fz, kappa, alpha, gamma, phit, Vx, P, omega, params) -> tuple[Array, bool]:
-    """Broadcast inputs into one (8, N) float array; apply the column-sum rules of spec §3.1."""
+def _inputs(Fz, kappa, alpha, gamma, phit, Vx, P, omega, params,
+            check: bool = True) -> tuple[Array, bool]:
+    """Broadcast inputs into one (8, N) float array; apply the column-sum rules of spec §3.1.
+
+    ``check=False`` leaves the finiteness test to the caller (:func:`_check_finite`; the
+    compiled front end folds it into its post-processing pass).
+    """
     P0 = params[0] if not hasattr(params, 'FNOMIN') else params
     vals = (Fz, kappa, alpha, gamma, phit, P0.LONGVL if Vx is None else Vx,
-            0.0 if P is None else P, 0.0 if omega is None else omega)
+            P0.INFLPRES if P is None else P, 0.0 if omega is None else omega)
     try:
-        n = max(v.size if isinstance(v, np.ndarray) else 1 if isinstance(v, (int, float))
-                else np.size(v) for v in vals)
+        n = 0
+        for v in vals:
+            c = v.__class__
+            s = (v.size if c is _NDARRAY else 1 if c is float or c is int
+                 else v.size if isinstance(v, np.ndarray) else 1 if isinstance(v, (int, float))
+                 else np.size(v))
+            if s > n:
+                n = s
         X = np.empty((8, n))
-        for i, v in enumerate(vals):
-            X[i] = v.ravel() if isinstance(v, np.ndarray) and v.ndim > 1 else v
+        i = 0
+        for v in vals:
+            if isinstance(v, np.ndarray) and v.ndim > 1:
+                v = v.ravel()
+            X[i] = v
+            i += 1
     except (ValueError, TypeError) as err:
         raise ModelInputError(f'inputs cannot be broadcast to one row count: {err}') from None
-    total = float(X.sum())       # finite unless some input is NaN/Inf (or the sum overflows)
-    if not total - total == 0.0 and not np.isfinite(X).all():
-        bad = [name for name, row in zip(_INPUT_NAMES, X, strict=True)
-               if not np.isfinite(row).all()]
-        raise ModelInputError(f'input {", ".join(bad)} contains NaN or Inf')
-    if P is None or X[6].sum() == 0.0:                                  # §3.1 column-sum rule
+    if check:
+        _check_finite(X)
+    if P is not None and X[6].sum() == 0.0:                             # §3.1 column-sum rule
         X[6] = P0.INFLPRES
     omega_given = omega is not None and X[7].sum() != 0.0
     return X, omega_given
+
+
+def _check_finite(X: Array) -> None:
+    """Raise ModelInputError naming every input row of X that holds a NaN or Inf."""
+    total = float(X.sum())       # finite unless some input is NaN/Inf (or the sum overflows)
+    if not total - total == 0.0 and not np.isfinite(X).all():
+        bad = [name for name, row in zip(_INPUT_NAMES, X, strict=False)
+               if not np.isfinite(row).all()]
+        raise ModelInputError(f'input {", ".join(bad)} contains NaN or Inf')
 
 
 @functools.lru_cache(maxsize=64)
@@ -415,19 +438,70 @@ def evaluate(params, Fz, kappa, alpha, gamma=0.0, phit=0.0, Vx=None, P=None, ome
     Outputs
         The 30 outputs of spec §3.16 as (N,) arrays (``a2`` = 2a, ``b2`` = 2b).
     """
-    return Outputs(*_evaluate(params, Fz, kappa, alpha, gamma, phit, Vx, P, omega, mode, preset,
-                              use_mode, side, _finite))
+    plan = _plan(params, mode, preset, use_mode, side)
+    fast = kernels.available() and hasattr(params, 'FNOMIN')
+    cols, omega_given = _inputs(Fz, kappa, alpha, gamma, phit, Vx, P, omega, params,
+                                check=not fast)
+    return tuple.__new__(Outputs, (_finish_compiled if fast else _finish)(plan, cols,
+                                                                          omega_given, _finite))
+
+
+class _Plan:
+    """What one (params, mode, preset, use_mode, side) resolves to, cached for repeated calls.
+
+    ``mods`` holds the compiled solver modules by ``omega_given`` (loaded on first use).
+    """
+
+    __slots__ = ('M', 'flip', 'mods', 'pa', 'params')
+
+    def __init__(self, params, M: Mode, flip: bool) -> None:
+        self.params, self.M, self.flip = params, M, flip
+        self.mods: dict[bool, Any] = {}
+        self.pa = None
+
+    def module(self, omega_given: bool):
+        """Return the compiled ``_solve`` module of this plan (loaded once, then cached)."""
+        mod = self.mods.get(omega_given)
+        if mod is None:
+            mod = self.mods[omega_given] = kernels.steady_kernel(self.params, self.M,
+                                                                 omega_given)
+            self.pa = kernels.pack(self.params)
+        return mod
+
+
+_PLANS: dict[tuple, _Plan] = {}
+
+
+def _plan(params, mode, preset: str, use_mode, side) -> _Plan:
+    """Return the cached :class:`_Plan` of one call's settings (bad mode or side: raise)."""
+    key = (id(params), mode, preset, use_mode, side)
+    hit = _PLANS.get(key)
+    if hit is not None and hit.params is params:
+        return hit
+    plan = _Plan(params, _resolve_mode(mode, preset, use_mode), mirrored(params, side, use_mode))
+    if hasattr(params, 'FNOMIN'):       # TireParams are frozen; a list of them is not cached
+        if len(_PLANS) > 256:
+            _PLANS.clear()
+        _PLANS[key] = plan
+    return plan
 
 
 def _evaluate(params, Fz, kappa, alpha, gamma, phit, Vx, P, omega, mode, preset, use_mode,
               side, finite: bool) -> Array:
     """``evaluate`` as the (30, N) output array (``mfeval`` returns its transpose)."""
-    M = _resolve_mode(mode, preset, use_mode)
-    cols, omega_given = _inputs(Fz, kappa, alpha, gamma, phit, Vx, P, omega, params)
-    flip = mirrored(params, side, use_mode)
+    plan = _plan(params, mode, preset, use_mode, side)
+    fast = kernels.available() and hasattr(params, 'FNOMIN')
+    cols, omega_given = _inputs(Fz, kappa, alpha, gamma, phit, Vx, P, omega, params,
+                                check=not fast)
+    return (_finish_compiled if fast else _finish)(plan, cols, omega_given, finite)
+
+
+def _finish(plan: _Plan, cols: Array, omega_given: bool, finite: bool) -> Array:
+    """Rows of the checked (8, N) inputs -> the (30, N) outputs, on the pure-Python path."""
+    M, flip = plan.M, plan.flip
     if flip:
         cols[_MIRROR_INPUTS, :] *= -1.0                                 # E10
-    full = _rows(params, M, cols, omega_given, None)
+    full = _rows(plan.params, M, cols, omega_given, None)
     if flip:
         full[_MIRROR_OUTPUTS + _MIRROR_ECHO, :] *= -1.0                 # E11
     out = full[:30]
@@ -438,6 +512,95 @@ def _evaluate(params, Fz, kappa, alpha, gamma, phit, Vx, P, omega, mode, preset,
     if finite:
         out = _sanitize(out)
     return out
+
+
+def _finish_compiled(plan: _Plan, cols: Array, omega_given: bool, finite: bool) -> Array:
+    """As :func:`_finish` on the compiled kernel, the post-processing in one compiled pass.
+
+    The input check runs after the kernel (which is IEEE-safe on any input): one compiled
+    call (:func:`_post_rows`) tests the inputs, applies the muy rule, E122 and the clamp.
+    """
+    n = cols.shape[1]
+    if plan.flip:
+        cols[_MIRROR_INPUTS, :] *= -1.0                                 # E10
+    mod = plan.module(omega_given)
+    X = cols if omega_given else cols[:7]
+    out = np.empty((n, _NCOL))              # row-major: each row's outputs written at once
+    (kernels.parallel(mod) if n >= kernels.PARALLEL_N else mod.batch)(X, plan.pa, out)
+    if plan.flip:
+        out[:, _MIRROR_OUTPUTS + _MIRROR_ECHO] *= -1.0                  # E11
+    if _post()(cols, out, plan.M.limits, finite):
+        _check_finite(cols)                 # raises, naming the inputs
+    return out.T[:30]
+
+
+def _inst_kya_loop(F, a, K, k, n: int) -> None:
+    """E122 between consecutive rows into ``k[:n]`` (n >= 2), Kya where the quotient is not finite.
+
+    Plain loops over indexables: the small-N path runs it on lists, the compiled front end
+    compiles it (numba, :func:`_post`).  x/0 (±Inf or NaN in MFeval) is not finite either.
+    """
+    for i in range(n - 1):
+        d = a[i + 1] - a[i]
+        q = (F[i + 1] - F[i]) / d if d != 0.0 else math.inf
+        k[i] = q if q - q == 0.0 else K[i]                              # finite test
+    k[n - 1] = k[n - 2]
+
+
+_FY, _ALPHA_P, _KYA, _MUY, _INSTKYA = (_S[n] for n in ('Fy', 'alpha_p', 'Kya', 'muy',
+                                                        'instKya'))
+
+
+def _post_rows(X, out, limits: bool, finite: bool) -> int:
+    """Finish the kernel's (N, 34) rows ``out`` in place: the compiled front end's pass.
+
+    Returns 1 (``out`` untouched) when the inputs X (rows, N) hold a NaN or Inf, else 0
+    after: the §3.15.6 muy rule (if ``limits``), instKya (E122, :func:`_inst_kya_loop`) and,
+    if ``finite``, the last-resort clamp of :func:`_sanitize` on the 30 outputs.  Same
+    results as the numpy steps of :func:`_finish`; compiled by :func:`_post`.
+    """
+    z = 0.0
+    for j in range(X.shape[0]):
+        for i in range(X.shape[1]):
+            z += X[j, i] * 0.0              # NaN iff some input is NaN or Inf
+    if z != 0.0:
+        return 1
+    n = out.shape[0]
+    if limits:                              # §3.15.6: np.min(muy) < 0 (NaN: no)
+        low, nan = 0.0, False
+        for i in range(n):
+            v = out[i, _MUY]
+            if v != v:
+                nan = True
+            elif v < low:
+                low = v
+        if low < 0.0 and not nan:
+            for i in range(n):
+                out[i, _MUY] = abs(out[i, _MUY])
+    if n == 1:
+        out[0, _INSTKYA] = 0.0
+    elif n > 1:
+        _inst_kya_loop(out[:, _FY], out[:, _ALPHA_P], out[:, _KYA], out[:, _INSTKYA], n)
+    if finite:
+        for i in range(n):
+            for j in range(30):
+                v = out[i, j]
+                if v - v != 0.0:
+                    out[i, j] = 0.0
+    return 0
+
+
+@functools.lru_cache(maxsize=1)
+def _post():
+    """:func:`_post_rows` compiled (numba, disk-cached, one signature; nothing compiles late)."""
+    from numba import njit
+    from numba.extending import register_jitable
+
+    register_jitable(_inst_kya_loop)
+    disp = njit(cache=True, error_model='numpy', nogil=True)(_post_rows)
+    disp.compile('int64(float64[:, ::1], float64[:, ::1], boolean, boolean)')
+    disp.disable_compile()
+    return disp
 
 
 def _inst_kya(Fy: Array, alpha: Array, Kya: Array) -> Array:
@@ -451,12 +614,8 @@ def _inst_kya(Fy: Array, alpha: Array, Kya: Array) -> Array:
     if n == 1:
         return np.zeros(1)
     if n <= SMALL_N:
-        F, a, K = Fy.tolist(), alpha.tolist(), Kya.tolist()
-        k = []
-        for i in range(n - 1):
-            q = PY.div(F[i + 1] - F[i], a[i + 1] - a[i])
-            k.append(q if q - q == 0.0 else K[i])                       # finite test
-        k.append(k[-1])
+        k = [0.0] * n
+        _inst_kya_loop(Fy.tolist(), alpha.tolist(), Kya.tolist(), k, n)
         return np.array(k)
     with np.errstate(all='ignore'):
         k = np.diff(Fy) / np.diff(alpha)
@@ -477,10 +636,20 @@ def mfeval(tir_or_params, inputs, mode: int = 111, preset: str = 'mfeval') -> Ar
     x = np.asarray(inputs, dtype=float)
     if x.ndim != 2 or not 6 <= x.shape[1] <= 8:
         raise ModelInputError(f'inputs must be an (N, 6..8) array, got shape {x.shape}')
-    P = x[:, 6] if x.shape[1] >= 7 else None
-    omega = x[:, 7] if x.shape[1] >= 8 else None
-    return _evaluate(params, x[:, 0], x[:, 1], x[:, 2], x[:, 3], x[:, 4], x[:, 5], P, omega,
-                     mode, preset, None, None, True).T
+    plan = _plan(params, mode, preset, None, None)
+    fast = kernels.available() and hasattr(params, 'FNOMIN')
+    n, k = x.shape
+    P0 = params if hasattr(params, 'FNOMIN') else params[0]
+    cols = np.empty((8, n))                 # as _inputs builds it, in one transposed copy
+    cols[:k] = x.T
+    if k < 7 or cols[6].sum() == 0.0:                                   # §3.1 column-sum rule
+        cols[6] = P0.INFLPRES
+    if k < 8:
+        cols[7] = 0.0
+    omega_given = k == 8 and cols[7].sum() != 0.0
+    if not fast:
+        _check_finite(cols)
+    return (_finish_compiled if fast else _finish)(plan, cols, omega_given, True).T
 
 
 def forces(params, Fz, kappa, alpha, gamma=0.0, phit=0.0, Vx=None, omega=None, phi=None,
