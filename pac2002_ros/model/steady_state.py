@@ -463,9 +463,9 @@ class _Plan:
         """Return the compiled ``_solve`` module of this plan (loaded once, then cached)."""
         mod = self.mods.get(omega_given)
         if mod is None:
-            mod = self.mods[omega_given] = kernels.steady_kernel(self.params, self.M,
-                                                                 omega_given)
-            self.pa = kernels.pack(self.params)
+            self.pa = kernels.pack(self.params)     # before the module: another thread may
+            mod = kernels.steady_kernel(self.params, self.M, omega_given)   # read both
+            self.mods[omega_given] = mod
         return mod
 
 

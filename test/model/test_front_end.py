@@ -1,0 +1,188 @@
+"""The array front end of ``evaluate`` / ``mfeval`` (issue 9): the lean compiled path keeps
+every guarantee of the pure-Python one.
+
+Both paths: identical outputs (1e-12 relative) at small N and in the parallel batch, with
+scalars mixed into arrays, a mirrored side, omega and pressure given or not; bad input
+raises naming the argument; no NaN/Inf leaves; the one-pass post-processing
+(``_post_rows``, compiled on the compiled path) equals the numpy steps it replaces.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pac2002_ros.errors import ModelInputError
+from pac2002_ros.model import kernels, steady_state
+from pac2002_ros.model.params import read_tir
+from pac2002_ros.model.steady_state import evaluate, mfeval
+
+TIR = Path(__file__).resolve().parents[1] / 'data' / 'tir'
+needs_numba = pytest.mark.skipif(kernels._numba() is None, reason='numba not installed (fast)')
+
+
+def _both(fn):
+    """``fn()`` on the pure-Python path and on the compiled path."""
+    prev = kernels.set_enabled(False)
+    try:
+        ref = fn()
+        kernels.set_enabled(True)
+        got = fn()
+    finally:
+        kernels.set_enabled(prev)
+    return ref, got
+
+
+def _close(ref, got, what):
+    ref, got = np.asarray(ref), np.asarray(got)
+    assert ref.shape == got.shape, what
+    assert np.isfinite(got).all(), what
+    bad = np.abs(got - ref) > 1e-12 * np.maximum(1.0, np.abs(ref))
+    assert not bad.any(), f'{what}: first difference at {tuple(np.argwhere(bad)[0])}'
+
+
+def _rows(p, n, seed=3):
+    rng = np.random.default_rng(seed)
+    return dict(Fz=rng.uniform(0.0, 2.5, n) * p.FNOMIN, kappa=rng.uniform(-1.2, 1.2, n),
+                alpha=rng.uniform(-1.2, 1.2, n), gamma=rng.uniform(-0.3, 0.3, n),
+                phit=rng.uniform(-1, 1, n), Vx=rng.uniform(-40, 40, n))
+
+
+@needs_numba
+@pytest.mark.backend('python')
+@pytest.mark.parametrize('side', [None, 'left', 'right'])
+@pytest.mark.parametrize('code', [111, 121, 211, 222])
+@pytest.mark.parametrize('tire', ['pac2002_235_60R16', 'HMMWV_Pac02Tire'])
+def test_small_n_identical(model_backend, tire, code, side):
+    logging.disable(logging.WARNING)
+    p = read_tir(TIR / f'{tire}.tir')
+    for n in (1, 2, 4, 9):
+        rows = _rows(p, n)
+        om = np.random.default_rng(4).uniform(-150, 150, n)
+        calls = {
+            'arrays': dict(rows),
+            'scalars mixed': dict(rows, gamma=0.02, phit=0.0, Vx=15.0),
+            'omega and P': dict(rows, omega=om, P=np.full(n, 2.1e5)),
+            'lists, P summing to 0': dict({k: list(v) for k, v in rows.items()},
+                                          P=[0.0] * n),
+        }
+        for name, kw in calls.items():
+            for preset in ('mfeval', 'pac2002'):
+                ref, got = _both(lambda kw=kw, preset=preset: evaluate(
+                    p, mode=code, preset=preset, side=side, **kw).as_array())
+                _close(ref, got, f'{tire} {code} {preset} side={side} N={n} {name}')
+
+
+@needs_numba
+@pytest.mark.backend('python')
+def test_batch_and_mfeval_identical(model_backend):
+    logging.disable(logging.WARNING)
+    p = read_tir(TIR / 'pac2002_235_60R16.tir')
+    n = kernels.PARALLEL_N + 7                       # the parallel loop
+    rows = _rows(p, n, seed=8)
+    rows['alpha'][10:12] = 0.1                       # equal consecutive alphas (E122 fallback)
+    X = np.column_stack([rows[k] for k in ('Fz', 'kappa', 'alpha', 'gamma', 'phit', 'Vx')])
+    om = np.random.default_rng(6).uniform(-150, 150, (n, 1))
+    for cols in (X, np.hstack((X, np.full((n, 1), 2.0e5))),
+                 np.hstack((X, np.zeros((n, 1)), om))):
+        ref, got = _both(lambda cols=cols: mfeval(p, cols, 111))
+        _close(ref, got, f'mfeval {cols.shape}')
+        kw = dict(rows, **({'P': cols[:, 6]} if cols.shape[1] > 6 else {}),
+                  **({'omega': cols[:, 7]} if cols.shape[1] > 7 else {}))
+        _close(evaluate(p, mode=111, **kw).as_array(), got, f'evaluate = mfeval {cols.shape}')
+
+
+@pytest.mark.parametrize('n', [4, 5000])
+@pytest.mark.parametrize('bad', [math.nan, math.inf, -math.inf])
+@pytest.mark.parametrize('name', ['Fz', 'kappa', 'alpha', 'gamma', 'phit', 'Vx', 'P',
+                                  'omega'])
+def test_non_finite_input_names_the_argument(params, name, bad, n):
+    kw = dict(Fz=np.full(n, params.FNOMIN), kappa=np.zeros(n), alpha=np.full(n, 0.05),
+              gamma=0.0, phit=0.0, Vx=10.0, P=np.full(n, params.INFLPRES),
+              omega=np.full(n, 30.0))
+    kw[name] = np.array(kw[name], dtype=float) * np.ones(n)
+    kw[name][n // 2] = bad
+    with pytest.raises(ModelInputError, match=f'input {name} contains NaN or Inf'):
+        evaluate(params, mode=111, **kw)
+    X = np.column_stack([np.broadcast_to(kw[k], n) for k in ('Fz', 'kappa', 'alpha', 'gamma',
+                                                              'phit', 'Vx', 'P', 'omega')])
+    with pytest.raises(ModelInputError, match=f'input {name} contains NaN or Inf'):
+        mfeval(params, X, 111)
+
+
+def test_bad_shapes_and_settings_raise(params):
+    with pytest.raises(ModelInputError, match='broadcast'):
+        evaluate(params, np.ones(3) * params.FNOMIN, np.zeros(2), 0.0)
+    with pytest.raises(ModelInputError, match='broadcast'):
+        evaluate(params, params.FNOMIN, 'x', 0.0)
+    with pytest.raises(ModelInputError, match='side'):
+        evaluate(params, params.FNOMIN, 0.0, 0.0, side='middle')
+    with pytest.raises(ModelInputError, match='useMode'):
+        evaluate(params, params.FNOMIN, 0.0, 0.0, mode=999)
+    with pytest.raises(ModelInputError, match='shape'):
+        mfeval(params, np.ones((3, 5)), 111)
+
+
+def test_absurd_inputs_give_finite_outputs(params):
+    out = evaluate(params, np.array([1e308, params.FNOMIN, -1e308]), [1e300, 0.0, -1e300],
+                   [1e300, 1e-300, -1e300], Vx=[1e300, 0.0, -1e300], mode=111).as_array()
+    assert np.isfinite(out).all()
+
+
+def test_plan_follows_the_parameter_object(params):
+    """The cached plan is per TireParams object: a changed tyre is evaluated as changed."""
+    dry = evaluate(params, params.FNOMIN, 0.0, 0.1, Vx=20.0).Fy[0]
+    wet = dataclasses.replace(params, LMUY=0.5)
+    assert evaluate(wet, params.FNOMIN, 0.0, 0.1, Vx=20.0).Fy[0] != pytest.approx(dry)
+    assert evaluate(params, params.FNOMIN, 0.0, 0.1, Vx=20.0).Fy[0] == dry
+
+
+def _post_reference(X, out, limits, finite):
+    """The numpy steps of steady_state._finish on the (N, 34) rows (the reference)."""
+    if not np.isfinite(X).all():
+        return 1, out
+    out = out.copy()
+    full = out.T
+    S = steady_state._S
+    if limits and full[S['muy']].min() < 0.0:
+        full[S['muy']] = np.abs(full[S['muy']])
+    full[S['instKya']] = steady_state._inst_kya(full[S['Fy']], full[S['alpha_p']],
+                                                full[S['Kya']])
+    if finite:
+        full[:30] = steady_state._sanitize(full[:30])
+    return 0, out
+
+
+@pytest.mark.parametrize('n', [1, 2, 5, 40])
+def test_post_rows_equals_the_numpy_steps(model_backend, n):
+    """_post_rows (compiled on the compiled path) against the numpy steps it replaces."""
+    rng = np.random.default_rng(n)
+    post = steady_state._post() if model_backend == 'compiled' else steady_state._post_rows
+    S = steady_state._S
+    for trial in range(12):
+        X = rng.uniform(-1, 1, (7, n))
+        out = rng.uniform(-1e4, 1e4, (n, steady_state._NCOL))
+        if trial % 3 == 0:
+            out[:, S['muy']] = np.abs(out[:, S['muy']])          # no negative muy
+        if trial % 4 == 1:
+            out[rng.integers(n), rng.integers(30)] = [math.nan, math.inf, -math.inf][trial % 3]
+        if trial % 4 == 2:
+            out[rng.integers(n), S['muy']] = math.nan                # NaN muy: no abs
+        if trial == 11:
+            X[rng.integers(7), rng.integers(n)] = math.nan
+        if n > 2 and trial % 2:
+            out[1, S['alpha_p']] = out[0, S['alpha_p']]              # E122 fallback
+        for limits in (False, True):
+            for finite in (False, True):
+                want_rc, want = _post_reference(X, out, limits, finite)
+                got = out.copy()
+                with np.errstate(all='ignore'):      # uncompiled: numpy scalars warn
+                    rc = post(X, got, limits, finite)
+                assert rc == want_rc
+                if rc == 0:
+                    np.testing.assert_array_equal(got[:, :30], want[:, :30])
