@@ -534,54 +534,66 @@ def _finish_compiled(plan: _Plan, cols: Array, omega_given: bool, finite: bool) 
     return out.T[:30]
 
 
-def _inst_kya_loop(F, a, K, k, n: int) -> None:
-    """E122 between consecutive rows into ``k[:n]`` (n >= 2), Kya where the quotient is not finite.
+def _inst_kya_q(F0: float, F1: float, a0: float, a1: float, K0: float) -> float:
+    """E122 between two consecutive rows: dFy/dalpha, or Kya where the quotient is not finite.
 
-    Plain loops over indexables: the small-N path runs it on lists, the compiled front end
-    compiles it (numba, :func:`_post`).  x/0 (±Inf or NaN in MFeval) is not finite either.
+    Plain floats: the small-N path calls it from Python, the compiled front end compiles it
+    (numba, :func:`_post`).  x/0 (±Inf or NaN in MFeval) is not finite either.
     """
-    for i in range(n - 1):
-        d = a[i + 1] - a[i]
-        q = (F[i + 1] - F[i]) / d if d != 0.0 else math.inf
-        k[i] = q if q - q == 0.0 else K[i]                              # finite test
-    k[n - 1] = k[n - 2]
+    d = a1 - a0
+    q = (F1 - F0) / d if d != 0.0 else math.inf
+    return q if q - q == 0.0 else K0                                    # finite test
 
 
 _FY, _ALPHA_P, _KYA, _MUY, _INSTKYA = (_S[n] for n in ('Fy', 'alpha_p', 'Kya', 'muy',
                                                         'instKya'))
 
 
+def _zero_sum(a) -> float:
+    """Sum of ``a * 0`` over a flat array: 0 if every value is finite, NaN otherwise.
+
+    Compiled with reassociation only (a vectorised reduction; NaN/Inf semantics kept).
+    """
+    z = 0.0
+    for i in range(a.shape[0]):
+        z += a[i] * 0.0
+    return z
+
+
 def _post_rows(X, out, limits: bool, finite: bool) -> int:
     """Finish the kernel's (N, 34) rows ``out`` in place: the compiled front end's pass.
 
     Returns 1 (``out`` untouched) when the inputs X (rows, N) hold a NaN or Inf, else 0
-    after: the §3.15.6 muy rule (if ``limits``), instKya (E122, :func:`_inst_kya_loop`) and,
-    if ``finite``, the last-resort clamp of :func:`_sanitize` on the 30 outputs.  Same
-    results as the numpy steps of :func:`_finish`; compiled by :func:`_post`.
+    after: the §3.15.6 muy rule (if ``limits``), instKya (E122, :func:`_inst_kya_q`) and,
+    if ``finite``, the last-resort clamp of :func:`_sanitize` on the 30 outputs (needed only
+    when some raw output is not finite: instKya and |muy| of finite rows are finite).  Same
+    results as the numpy steps of :func:`_finish`; one pass over the rows (compiled by
+    :func:`_post`).
     """
-    z = 0.0
-    for j in range(X.shape[0]):
-        for i in range(X.shape[1]):
-            z += X[j, i] * 0.0              # NaN iff some input is NaN or Inf
-    if z != 0.0:
+    if _zero_sum(X.reshape(X.size)) != 0.0:
         return 1
     n = out.shape[0]
-    if limits:                              # §3.15.6: np.min(muy) < 0 (NaN: no)
-        low, nan = 0.0, False
-        for i in range(n):
-            v = out[i, _MUY]
-            if v != v:
-                nan = True
-            elif v < low:
-                low = v
-        if low < 0.0 and not nan:
-            for i in range(n):
-                out[i, _MUY] = abs(out[i, _MUY])
-    if n == 1:
+    z, low, nan = 0.0, 0.0, False
+    for i in range(n):
+        row = out[i]
+        z += _zero_sum(row)
+        v = row[_MUY]
+        if v != v:
+            nan = True
+        elif v < low:
+            low = v
+        if i > 0:
+            prev = out[i - 1]
+            prev[_INSTKYA] = _inst_kya_q(prev[_FY], row[_FY], prev[_ALPHA_P], row[_ALPHA_P],
+                                         prev[_KYA])
+    if n > 1:
+        out[n - 1, _INSTKYA] = out[n - 2, _INSTKYA]
+    elif n == 1:
         out[0, _INSTKYA] = 0.0
-    elif n > 1:
-        _inst_kya_loop(out[:, _FY], out[:, _ALPHA_P], out[:, _KYA], out[:, _INSTKYA], n)
-    if finite:
+    if limits and low < 0.0 and not nan:    # §3.15.6: np.min(muy) < 0 (NaN: no)
+        for i in range(n):
+            out[i, _MUY] = abs(out[i, _MUY])
+    if finite and z != 0.0:                 # some raw value not finite: the clamp
         for i in range(n):
             for j in range(30):
                 v = out[i, j]
@@ -596,7 +608,8 @@ def _post():
     from numba import njit
     from numba.extending import register_jitable
 
-    register_jitable(_inst_kya_loop)
+    register_jitable(_inst_kya_q)
+    register_jitable(fastmath={'reassoc'})(_zero_sum)
     disp = njit(cache=True, error_model='numpy', nogil=True)(_post_rows)
     disp.compile('int64(float64[:, ::1], float64[:, ::1], boolean, boolean)')
     disp.disable_compile()
@@ -614,8 +627,9 @@ def _inst_kya(Fy: Array, alpha: Array, Kya: Array) -> Array:
     if n == 1:
         return np.zeros(1)
     if n <= SMALL_N:
-        k = [0.0] * n
-        _inst_kya_loop(Fy.tolist(), alpha.tolist(), Kya.tolist(), k, n)
+        F, a, K = Fy.tolist(), alpha.tolist(), Kya.tolist()
+        k = [_inst_kya_q(F[i], F[i + 1], a[i], a[i + 1], K[i]) for i in range(n - 1)]
+        k.append(k[-1])
         return np.array(k)
     with np.errstate(all='ignore'):
         k = np.diff(Fy) / np.diff(alpha)
