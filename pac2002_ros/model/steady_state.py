@@ -439,11 +439,13 @@ def evaluate(params, Fz, kappa, alpha, gamma=0.0, phit=0.0, Vx=None, P=None, ome
         The 30 outputs of spec §3.16 as (N,) arrays (``a2`` = 2a, ``b2`` = 2b).
     """
     plan = _plan(params, mode, preset, use_mode, side)
-    fast = kernels.available() and hasattr(params, 'FNOMIN')
-    cols, omega_given = _inputs(Fz, kappa, alpha, gamma, phit, Vx, P, omega, params,
-                                check=not fast)
-    return tuple.__new__(Outputs, (_finish_compiled if fast else _finish)(plan, cols,
-                                                                          omega_given, _finite))
+    if plan.single and kernels.available():
+        cols, omega_given = (_columns(plan, Fz, kappa, alpha, gamma, phit, Vx, P, omega)
+                             or _inputs(Fz, kappa, alpha, gamma, phit, Vx, P, omega, params,
+                                        check=False))
+        return tuple.__new__(Outputs, _finish_compiled(plan, cols, omega_given, _finite))
+    cols, omega_given = _inputs(Fz, kappa, alpha, gamma, phit, Vx, P, omega, params)
+    return tuple.__new__(Outputs, _finish(plan, cols, omega_given, _finite))
 
 
 class _Plan:
@@ -452,10 +454,13 @@ class _Plan:
     ``mods`` holds the compiled solver modules by ``omega_given`` (loaded on first use).
     """
 
-    __slots__ = ('M', 'flip', 'mods', 'pa', 'params')
+    __slots__ = ('M', 'flip', 'mods', 'p0', 'pa', 'params', 'single', 'vx0')
 
     def __init__(self, params, M: Mode, flip: bool) -> None:
         self.params, self.M, self.flip = params, M, flip
+        self.single = hasattr(params, 'FNOMIN')     # one TireParams (else one per row)
+        P0 = params if self.single else params[0]
+        self.vx0, self.p0 = P0.LONGVL, P0.INFLPRES
         self.mods: dict[bool, Any] = {}
         self.pa = None
 
@@ -479,7 +484,7 @@ def _plan(params, mode, preset: str, use_mode, side) -> _Plan:
     if hit is not None and hit.params is params:
         return hit
     plan = _Plan(params, _resolve_mode(mode, preset, use_mode), mirrored(params, side, use_mode))
-    if hasattr(params, 'FNOMIN'):       # TireParams are frozen; a list of them is not cached
+    if plan.single:                     # TireParams are frozen; a list of them is not cached
         if len(_PLANS) > 256:
             _PLANS.clear()
         _PLANS[key] = plan
@@ -490,10 +495,49 @@ def _evaluate(params, Fz, kappa, alpha, gamma, phit, Vx, P, omega, mode, preset,
               side, finite: bool) -> Array:
     """``evaluate`` as the (30, N) output array (``mfeval`` returns its transpose)."""
     plan = _plan(params, mode, preset, use_mode, side)
-    fast = kernels.available() and hasattr(params, 'FNOMIN')
-    cols, omega_given = _inputs(Fz, kappa, alpha, gamma, phit, Vx, P, omega, params,
-                                check=not fast)
-    return (_finish_compiled if fast else _finish)(plan, cols, omega_given, finite)
+    if plan.single and kernels.available():
+        cols, omega_given = (_columns(plan, Fz, kappa, alpha, gamma, phit, Vx, P, omega)
+                             or _inputs(Fz, kappa, alpha, gamma, phit, Vx, P, omega, params,
+                                        check=False))
+        return _finish_compiled(plan, cols, omega_given, finite)
+    cols, omega_given = _inputs(Fz, kappa, alpha, gamma, phit, Vx, P, omega, params)
+    return _finish(plan, cols, omega_given, finite)
+
+
+def _columns(plan: _Plan, Fz, kappa, alpha, gamma, phit, Vx, P, omega):
+    """:func:`_inputs` for the common call (floats and 1-D arrays), unchecked; else None.
+
+    Returns ``(X, omega_given)`` with X (7, N) when omega is not given (the kernel's rows),
+    (8, N) when it is; None for anything else (lists, numpy scalars, N-D or empty arrays,
+    unequal lengths), which the general :func:`_inputs` then handles (and reports).
+    """
+    vals = (Fz, kappa, alpha, gamma, phit, plan.vx0 if Vx is None else Vx,
+            plan.p0 if P is None else P)
+    if omega is not None:
+        vals += (omega,)
+    n = 0
+    for v in vals:
+        c = v.__class__
+        if c is _NDARRAY:
+            if v.ndim != 1:
+                return None
+            s = v.shape[0]
+            if s != n:
+                if n or not s:
+                    return None     # unequal lengths or empty: the general path decides
+                n = s
+        elif c is not float and c is not int:
+            return None
+    X = np.empty((len(vals), n or 1))
+    try:
+        X[0], X[1], X[2], X[3], X[4], X[5], X[6] = vals[:7]
+        if omega is not None:
+            X[7] = omega
+    except (ValueError, TypeError):
+        return None
+    if P is not None and X[6].sum() == 0.0:                             # §3.1 column-sum rule
+        X[6] = plan.p0
+    return X, omega is not None and X[7].sum() != 0.0
 
 
 def _finish(plan: _Plan, cols: Array, omega_given: bool, finite: bool) -> Array:
