@@ -10,6 +10,9 @@ a fast and a slow (or shared) machine:
   (mode 111, 2·10^5 rows, ``evaluate`` and ``mfeval``) is quoted in these blocks per row
   (target <= 25, all cores; ``mfeval`` must cost no more than ``evaluate``).
 
+Unit and subject are timed alternately, ``--rounds`` times each, and the minima are compared
+(the least disturbed run of each: another process on the machine only adds time).
+
 Both backends are measured: ``python`` (pure-Python/numpy formula code) and ``compiled``
 (numba kernels, extra ``fast``).  Also the first-start and cached-start time of the compiled
 kernels: a fresh process evaluating one row with an empty kernel cache, then again with the
@@ -46,17 +49,32 @@ def random_rows(params, n: int, rng: np.random.Generator) -> dict[str, np.ndarra
                 phit=rng.uniform(-0.2, 0.2, n), Vx=rng.uniform(1.0, 40.0, n))
 
 
-def _median(fn, repeat: int) -> float:
-    times = []
-    for _ in range(repeat):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return float(np.median(times))
+def _time(fn) -> float:
+    t0 = time.perf_counter()
+    fn()
+    return time.perf_counter() - t0
 
 
-def scalar_block_s(calls: int = 200_000) -> float:
-    """Median time [s] of one scalar ``math`` Magic Formula block."""
+def interleaved(unit, unit_ops: int, subject, subject_ops: int, rounds: int
+                ) -> tuple[float, float, float]:
+    """Time ``unit`` and ``subject`` alternately ``rounds`` times (one warm-up round first).
+
+    Returns (unit [s/op], subject [s/op], ratio): the minima over the rounds (the least
+    disturbed run of each; a shared machine only adds time) and their ratio.  Alternating
+    exposes both to the same machine state.
+    """
+    unit()
+    subject()
+    tu, ts = [], []
+    for _ in range(rounds):
+        tu.append(_time(unit) / unit_ops)
+        ts.append(_time(subject) / subject_ops)
+    u, t = min(tu), min(ts)
+    return u, t, t / u
+
+
+def scalar_blocks(calls: int = 20_000):
+    """Return a function running ``calls`` scalar ``math`` Magic Formula blocks."""
     sin, atan = math.sin, math.atan
     D, C, B, E = 4000.0, 1.3, 10.0, 0.5
 
@@ -67,51 +85,41 @@ def scalar_block_s(calls: int = 200_000) -> float:
                 Bx = B * x
                 _ = D * sin(C * atan(Bx - E * (Bx - atan(Bx))))
                 x += 1e-6
-    return _median(run, 5) / calls
+    return run
 
 
-def numpy_block_s(n: int) -> float:
-    """Median time [s] per row of the block as one numpy expression over ``n`` rows."""
+def numpy_block(n: int):
+    """Return a function evaluating the block as one numpy expression over ``n`` rows."""
     x = np.random.default_rng(0).uniform(-0.5, 0.5, n)
     D, C, B, E = 4000.0, 1.3, 10.0, 0.5
 
     def run() -> None:
         Bx = B * x
         _ = D * np.sin(C * np.arctan(Bx - E * (Bx - np.arctan(Bx))))
-    run()
-    return _median(run, 7) / n
+    return run
 
 
 def _backend(name: str) -> None:
     kernels.set_enabled(name == 'compiled')
 
 
-def bench_call_s(params, n: int, calls: int) -> float:
-    """Median time [s] of one evaluate() call with ``n`` rows (mode 111)."""
+def calls(params, n: int, count: int):
+    """Return a function making ``count`` evaluate() calls with ``n`` rows (mode 111)."""
     rows = random_rows(params, n, np.random.default_rng(2))
-    for _ in range(20):
-        evaluate(params, mode=111, **rows)
-    t = []
-    for _ in range(7):
-        t0 = time.perf_counter()
-        for _ in range(calls):
+
+    def run() -> None:
+        for _ in range(count):
             evaluate(params, mode=111, **rows)
-        t.append((time.perf_counter() - t0) / calls)
-    return float(np.median(t))
+    return run
 
 
-def bench_batch_s(params, n: int, repeat: int, shaped: bool) -> float:
-    """Median time [s] per row of ``evaluate`` (or ``mfeval``) over ``n`` rows, mode 111."""
+def batch(params, n: int, shaped: bool):
+    """Return one ``evaluate`` (or ``mfeval``) call over ``n`` rows, mode 111."""
     rows = random_rows(params, n, np.random.default_rng(1))
     X = np.column_stack([rows[k] for k in ('Fz', 'kappa', 'alpha', 'gamma', 'phit', 'Vx')])
     if shaped:
-        def fn():
-            return mfeval(params, X, 111)
-    else:
-        def fn():
-            return evaluate(params, mode=111, **rows)
-    fn()          # warm-up: the first touch of fresh memory is slow in VMs
-    return _median(fn, repeat) / n
+        return lambda: mfeval(params, X, 111)
+    return lambda: evaluate(params, mode=111, **rows)
 
 
 def start_times(tir: str) -> tuple[float, float]:
@@ -136,7 +144,8 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
     parser.add_argument('--tir', default=str(default_tir_path()))
     parser.add_argument('--rows', type=int, default=200_000, help='batch rows')
-    parser.add_argument('--repeat', type=int, default=5)
+    parser.add_argument('--repeat', type=int, default=7, help='batch rounds')
+    parser.add_argument('--rounds', type=int, default=15, help='small-N rounds')
     parser.add_argument('--no-start', action='store_true', help='skip the start-time runs')
     args = parser.parse_args()
     logging.disable(logging.WARNING)
@@ -149,22 +158,22 @@ def main() -> None:
         _backend('compiled')
         evaluate(params, mode=111, **random_rows(params, 5, np.random.default_rng(0)))
         evaluate(params, mode=111, **random_rows(params, 5000, np.random.default_rng(0)))
-    blk = scalar_block_s()
-    nblk = numpy_block_s(args.rows)
-    print(f'units: scalar MF block {blk * 1e9:.0f} ns; numpy MF block {nblk * 1e9:.1f} ns/row '
-          f'over {args.rows} rows')
+    blocks, nblock = scalar_blocks(), numpy_block(args.rows)
     for name in backends:
         _backend(name)
-        t4 = bench_call_s(params, 4, 300)
-        print(f'[{name:8s}] evaluate, 4 rows: {t4 * 1e6:7.1f} us = {t4 / blk:6.1f} scalar blocks '
-              f'(target <= {TARGETS["evaluate4_blocks"]:g})')
-        for n in (1, 8):
-            t = bench_call_s(params, n, 300)
-            print(f'[{name:8s}] evaluate, {n} rows: {t * 1e6:7.1f} us = {t / blk:6.1f} blocks')
-        te = bench_batch_s(params, args.rows, args.repeat, False)
-        tm = bench_batch_s(params, args.rows, args.repeat, True)
-        print(f'[{name:8s}] batch mode 111, {args.rows} rows: evaluate {te / nblk:6.1f}, '
-              f'mfeval {tm / nblk:6.1f} numpy blocks per row (target <= '
+        for n in (4, 1, 8):
+            u, t, r = interleaved(blocks, 20_000, calls(params, n, 200), 200, args.rounds)
+            target = f' (target <= {TARGETS["evaluate4_blocks"]:g})' if n == 4 else ''
+            print(f'[{name:8s}] evaluate, {n} rows: {t * 1e6:7.1f} us = {r:6.1f} scalar blocks'
+                  f' of {u * 1e9:.0f} ns{target}')
+        ratios = []
+        for shaped in (False, True):
+            ratios.append(interleaved(nblock, args.rows, batch(params, args.rows, shaped),
+                                      args.rows, args.repeat))
+        (ue, te, re), (um, tm, rm) = ratios
+        u = min(ue, um)
+        print(f'[{name:8s}] batch mode 111, {args.rows} rows: evaluate {re:6.1f}, '
+              f'mfeval {rm:6.1f} numpy blocks per row of {u * 1e9:.1f} ns (target <= '
               f'{TARGETS["batch_blocks_per_row"]:g}); {1e-6 / te:.2f} / {1e-6 / tm:.2f} M rows/s; '
               f'mfeval/evaluate = {tm / te:.2f}')
     kernels.set_enabled(None)

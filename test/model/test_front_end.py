@@ -83,18 +83,20 @@ def test_small_n_identical(model_backend, tire, code, side):
 def test_batch_and_mfeval_identical(model_backend):
     logging.disable(logging.WARNING)
     p = read_tir(TIR / 'pac2002_235_60R16.tir')
-    n = kernels.PARALLEL_N + 7                       # the parallel loop
-    rows = _rows(p, n, seed=8)
-    rows['alpha'][10:12] = 0.1                       # equal consecutive alphas (E122 fallback)
-    X = np.column_stack([rows[k] for k in ('Fz', 'kappa', 'alpha', 'gamma', 'phit', 'Vx')])
-    om = np.random.default_rng(6).uniform(-150, 150, (n, 1))
-    for cols in (X, np.hstack((X, np.full((n, 1), 2.0e5))),
-                 np.hstack((X, np.zeros((n, 1)), om))):
-        ref, got = _both(lambda cols=cols: mfeval(p, cols, 111))
-        _close(ref, got, f'mfeval {cols.shape}')
-        kw = dict(rows, **({'P': cols[:, 6]} if cols.shape[1] > 6 else {}),
-                  **({'omega': cols[:, 7]} if cols.shape[1] > 7 else {}))
-        _close(evaluate(p, mode=111, **kw).as_array(), got, f'evaluate = mfeval {cols.shape}')
+    for n in (5, steady_state.CHUNK + 7):            # small; chunked copy, parallel loop
+        assert n < kernels.PARALLEL_N or n > steady_state.CHUNK
+        rows = _rows(p, n, seed=8)
+        rows['alpha'][2:4] = 0.1                     # equal consecutive alphas (E122 fallback)
+        X = np.column_stack([rows[k] for k in ('Fz', 'kappa', 'alpha', 'gamma', 'phit', 'Vx')])
+        om = np.random.default_rng(6).uniform(-150, 150, (n, 1))
+        for cols in (X, np.hstack((X, np.full((n, 1), 2.0e5))),
+                     np.hstack((X, np.zeros((n, 1)), om)), np.hstack((X, np.zeros((n, 2))))):
+            ref, got = _both(lambda cols=cols: mfeval(p, cols, 111))
+            _close(ref, got, f'mfeval {cols.shape}')
+            kw = dict(rows, **({'P': cols[:, 6]} if cols.shape[1] > 6 else {}),
+                      **({'omega': cols[:, 7]} if cols.shape[1] > 7 else {}))
+            _close(evaluate(p, mode=111, **kw).as_array(), got,
+                   f'evaluate = mfeval {cols.shape}')
 
 
 @pytest.mark.parametrize('n', [4, 5000])
