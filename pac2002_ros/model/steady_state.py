@@ -505,34 +505,36 @@ def _evaluate(params, Fz, kappa, alpha, gamma, phit, Vx, P, omega, mode, preset,
 
 
 def _columns(plan: _Plan, Fz, kappa, alpha, gamma, phit, Vx, P, omega):
-    """:func:`_inputs` for the common call (floats and 1-D arrays), unchecked; else None.
+    """:func:`_inputs` for the common call, unchecked; None where it could differ.
 
-    Returns ``(X, omega_given)`` with X (7, N) when omega is not given (the kernel's rows),
-    (8, N) when it is; None for anything else (lists, numpy scalars, N-D or empty arrays,
-    unequal lengths), which the general :func:`_inputs` then handles (and reports).
+    N is taken from Fz (a float or a non-empty 1-D array) and every input assigned to its row
+    as :func:`_inputs` assigns it; anything that does not fit (other lengths, N-D arrays
+    not broadcastable to the row, strings) returns None and the general :func:`_inputs`
+    handles (and reports) it.  Returns ``(X, omega_given)`` with X (7, N) when omega is not
+    given (the kernel's rows), (8, N) when it is.
     """
-    vals = (Fz, kappa, alpha, gamma, phit, plan.vx0 if Vx is None else Vx,
-            plan.p0 if P is None else P)
-    if omega is not None:
-        vals += (omega,)
-    n = 0
-    for v in vals:
-        c = v.__class__
-        if c is _NDARRAY:
-            if v.ndim != 1:
-                return None
-            s = v.shape[0]
-            if s != n:
-                if n or not s:
-                    return None     # unequal lengths or empty: the general path decides
-                n = s
-        elif c is not float and c is not int:
+    c = Fz.__class__
+    if c is _NDARRAY:
+        if Fz.ndim != 1 or not Fz.shape[0]:
             return None
-    X = np.empty((len(vals), n or 1))
+        n = Fz.shape[0]
+    elif c is float or c is int:
+        n = 1
+    else:
+        return None
     try:
-        X[0], X[1], X[2], X[3], X[4], X[5], X[6] = vals[:7]
-        if omega is not None:
+        if omega is None:
+            X = np.empty((7, n))
+        else:
+            X = np.empty((8, n))
             X[7] = omega
+        X[0] = Fz
+        X[1] = kappa
+        X[2] = alpha
+        X[3] = gamma
+        X[4] = phit
+        X[5] = plan.vx0 if Vx is None else Vx
+        X[6] = plan.p0 if P is None else P
     except (ValueError, TypeError):
         return None
     if P is not None and X[6].sum() == 0.0:                             # §3.1 column-sum rule
@@ -564,11 +566,11 @@ def _finish_compiled(plan: _Plan, cols: Array, omega_given: bool, finite: bool) 
     The input check runs after the kernel (which is IEEE-safe on any input): one compiled
     call (:func:`_post_rows`) tests the inputs, applies the muy rule, E122 and the clamp.
     """
-    n = cols.shape[1]
+    rows, n = cols.shape
     if plan.flip:
         cols[_MIRROR_INPUTS, :] *= -1.0                                 # E10
-    mod = plan.module(omega_given)
-    X = cols if omega_given else cols[:7]
+    mod = plan.mods.get(omega_given) or plan.module(omega_given)
+    X = cols if omega_given or rows == 7 else cols[:7]
     out = np.empty((n, _NCOL))              # row-major: each row's outputs written at once
     (kernels.parallel(mod) if n >= kernels.PARALLEL_N else mod.batch)(X, plan.pa, out)
     if plan.flip:

@@ -188,3 +188,40 @@ def test_post_rows_equals_the_numpy_steps(model_backend, n):
                 assert rc == want_rc
                 if rc == 0:
                     np.testing.assert_array_equal(got[:, :30], want[:, :30])
+
+
+def test_columns_fast_path_equals_inputs(params):
+    """_columns (the compiled path's column builder) = _inputs wherever it does not decline."""
+    plan = steady_state._plan(params, 111, 'mfeval', None, None)
+    a4, a1 = np.linspace(0.1, 0.4, 4), np.array([0.3])
+    cases = [
+        (a4 * 1e4, a4, a4, a4, a4, a4, None, None),
+        (a4 * 1e4, 0.1, a4, 0, 0.0, None, np.zeros(4), None),          # P summing to 0
+        (a4 * 1e4, a4, a4, 0.0, 0.0, 10.0, 2e5, a4 * 100),               # omega given
+        (a4 * 1e4, a4, a4, 0.0, 0.0, 10.0, None, np.zeros(4)),           # omega summing to 0
+        (a4 * 1e4, a1, a4.reshape(1, 4), 0.0, 0.0, None, None, None),    # broadcastable
+        (4000.0, 0.1, 0.2, 0.0, 0.0, None, None, None),                  # one row of floats
+        (4000, True, 0.2, 0.0, 0.0, None, None, None),
+        (a4 * 1e4, [0.1, 0.2, 0.3, 0.4], a4, 0.0, 0.0, None, None, None),
+        (a4 * 1e4, a4.reshape(4, 1), a4, 0.0, 0.0, None, None, None),    # declined
+        (a4 * 1e4, np.ones(3), a4, 0.0, 0.0, None, None, None),          # declined
+        (a1 * 1e4, a4, a4, 0.0, 0.0, None, None, None),                  # declined (N from Fz)
+        (np.array([]), 0.0, 0.0, 0.0, 0.0, None, None, None),            # declined
+        ([4000.0], 0.0, 0.0, 0.0, 0.0, None, None, None),                # declined
+        (a4 * 1e4, 'x', a4, 0.0, 0.0, None, None, None),                 # declined
+    ]
+    declined = 0
+    for args in cases:
+        fast = steady_state._columns(plan, *args)
+        if fast is None:
+            declined += 1
+            continue
+        X, omega_given = fast
+        try:
+            ref, ref_given = steady_state._inputs(*args, params, check=False)
+        except ModelInputError:
+            pytest.fail(f'_columns accepted what _inputs refuses: {args}')
+        assert omega_given == ref_given
+        np.testing.assert_array_equal(X, ref[:X.shape[0]])
+        assert X.shape[0] == (8 if args[7] is not None else 7)
+    assert declined == 6
