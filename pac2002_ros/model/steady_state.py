@@ -4,6 +4,13 @@
 array), ``forces`` the fast call used by the transient models and the node.  Rows are
 evaluated with plain floats for small N (backend ``PY``) and with numpy in cache-sized chunks
 for large N (backend ``NP``); both run the same formula code.
+
+With the compiled kernels (``kernels.py``, extra ``fast``) ``evaluate`` and ``mfeval`` take a
+lean path: the settings of a call (mode, mirroring, kernel, packed parameters) are resolved
+once per TireParams object and cached (``_Plan``), the inputs are copied once into the
+kernel's rows, one compiled loop evaluates the rows (parallel for long batches) and one
+compiled pass (``_post_rows``) checks the inputs and finishes the outputs.  Same results as
+the pure-Python path (tests: test_front_end.py, test_kernels.py).
 """
 
 from __future__ import annotations
@@ -327,9 +334,7 @@ def _inputs(Fz, kappa, alpha, gamma, phit, Vx, P, omega, params,
     try:
         n = 0
         for v in vals:
-            c = v.__class__
-            s = (v.size if c is _NDARRAY else 1 if c is float or c is int
-                 else v.size if isinstance(v, np.ndarray) else 1 if isinstance(v, (int, float))
+            s = (v.size if isinstance(v, np.ndarray) else 1 if isinstance(v, (int, float))
                  else np.size(v))
             if s > n:
                 n = s
@@ -489,19 +494,6 @@ def _plan(params, mode, preset: str, use_mode, side) -> _Plan:
             _PLANS.clear()
         _PLANS[key] = plan
     return plan
-
-
-def _evaluate(params, Fz, kappa, alpha, gamma, phit, Vx, P, omega, mode, preset, use_mode,
-              side, finite: bool) -> Array:
-    """``evaluate`` as the (30, N) output array (``mfeval`` returns its transpose)."""
-    plan = _plan(params, mode, preset, use_mode, side)
-    if plan.single and kernels.available():
-        cols, omega_given = (_columns(plan, Fz, kappa, alpha, gamma, phit, Vx, P, omega)
-                             or _inputs(Fz, kappa, alpha, gamma, phit, Vx, P, omega, params,
-                                        check=False))
-        return _finish_compiled(plan, cols, omega_given, finite)
-    cols, omega_given = _inputs(Fz, kappa, alpha, gamma, phit, Vx, P, omega, params)
-    return _finish(plan, cols, omega_given, finite)
 
 
 def _columns(plan: _Plan, Fz, kappa, alpha, gamma, phit, Vx, P, omega):
