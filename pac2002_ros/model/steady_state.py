@@ -18,6 +18,7 @@ from __future__ import annotations
 import functools
 import math
 import operator
+import threading
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -640,18 +641,35 @@ def _post_rows(X, out, limits: bool, finite: bool) -> int:
     return 0
 
 
-@functools.lru_cache(maxsize=1)
-def _post():
-    """:func:`_post_rows` compiled (numba, disk-cached, one signature; nothing compiles late)."""
-    from numba import njit
-    from numba.extending import register_jitable
+_POST: list = []
+_POST_LOCK = threading.Lock()
 
-    register_jitable(_inst_kya_q)
-    register_jitable(fastmath={'reassoc'})(_zero_sum)
-    disp = njit(cache=True, error_model='numpy', nogil=True)(_post_rows)
-    disp.compile('int64(float64[:, ::1], float64[:, ::1], boolean, boolean)')
-    disp.disable_compile()
-    return disp
+
+def _post():
+    """Return :func:`_post_rows` compiled (numba; one signature, nothing compiles later).
+
+    Compiled on the first compiled ``evaluate``/``mfeval`` of a process and cached on disk
+    by numba (next to this file, else numba's user cache; without a writable place it is
+    compiled per process); about 1 s the first time on a machine, milliseconds after.
+    """
+    if _POST:
+        return _POST[0]
+    with _POST_LOCK:
+        if not _POST:
+            from numba import njit
+            from numba.extending import register_jitable
+
+            register_jitable(_inst_kya_q)
+            register_jitable(fastmath={'reassoc'})(_zero_sum)
+            opts = dict(error_model='numpy', nogil=True)
+            try:
+                disp = njit(cache=True, **opts)(_post_rows)
+            except RuntimeError:        # numba: no writable cache location for this file
+                disp = njit(**opts)(_post_rows)
+            disp.compile('int64(float64[:, ::1], float64[:, ::1], boolean, boolean)')
+            disp.disable_compile()
+            _POST.append(disp)
+    return _POST[0]
 
 
 def _inst_kya(Fy: Array, alpha: Array, Kya: Array) -> Array:
