@@ -123,14 +123,15 @@ def batch(params, n: int, shaped: bool):
 
 
 def start_times(tir: str) -> tuple[float, float]:
-    """Wall time [s] of a fresh process evaluating one row: empty kernel cache, then filled."""
+    """Wall time [s] of a fresh process evaluating one row: empty caches, then filled."""
     code = ('import logging, time; t0 = time.perf_counter(); logging.disable(logging.WARNING)\n'
             'from pac2002_ros.model import read_tir, evaluate\n'
             f'p = read_tir({tir!r}); evaluate(p, p.FNOMIN, 0.0, 0.1, mode=111)\n'
             'print(time.perf_counter() - t0)')
     out = []
     with tempfile.TemporaryDirectory() as d:
-        env = dict(os.environ, PAC2002_CACHE_DIR=d)
+        # both caches empty: the kernels' and numba's (the front end's compiled pass)
+        env = dict(os.environ, PAC2002_CACHE_DIR=d, NUMBA_CACHE_DIR=os.path.join(d, 'numba'))
         env.pop(kernels.ENV_DISABLE, None)
         for _ in range(2):
             r = subprocess.run([sys.executable, '-c', code], env=env, capture_output=True,
