@@ -176,7 +176,7 @@ def main() -> None:
         print(f'[{name:8s}] batch mode 111, {args.rows} rows: evaluate {re:6.1f}, '
               f'mfeval {rm:6.1f} numpy blocks per row of {u * 1e9:.1f} ns (target <= '
               f'{TARGETS["batch_blocks_per_row"]:g}); {1e-6 / te:.2f} / {1e-6 / tm:.2f} M rows/s; '
-              f'mfeval/evaluate = {tm / te:.2f}')
+              f'mfeval/evaluate = {rm / re:.2f}')
     kernels.set_enabled(None)
     if have_numba and not args.no_start:
         first, cached = start_times(args.tir)
