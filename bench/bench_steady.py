@@ -10,8 +10,10 @@ a fast and a slow (or shared) machine:
   (mode 111, 2·10^5 rows, ``evaluate`` and ``mfeval``) is quoted in these blocks per row
   (target <= 25, all cores; ``mfeval`` must cost no more than ``evaluate``).
 
-Unit and subject are timed alternately, ``--rounds`` times each, and the minima are compared
-(the least disturbed run of each: another process on the machine only adds time).
+Unit and subject are timed alternately, ``--rounds`` times each; the headline ratio is the
+median over the rounds of subject/unit timed back to back, the ratio of the minima (the least
+disturbed run of each) follows in brackets.  The batch is also timed on one thread (its CPU
+cost per row), which a loaded machine does not distort as it does the all-cores figure.
 
 Both backends are measured: ``python`` (pure-Python/numpy formula code) and ``compiled``
 (numba kernels, extra ``fast``).  Also the first-start and cached-start time of the compiled
@@ -56,12 +58,13 @@ def _time(fn) -> float:
 
 
 def interleaved(unit, unit_ops: int, subject, subject_ops: int, rounds: int
-                ) -> tuple[float, float, float]:
+                ) -> tuple[float, float, float, float]:
     """Time ``unit`` and ``subject`` alternately ``rounds`` times (one warm-up round first).
 
-    Returns (unit [s/op], subject [s/op], ratio): the minima over the rounds (the least
-    disturbed run of each; a shared machine only adds time) and their ratio.  Alternating
-    exposes both to the same machine state.
+    Returns (unit [s/op], subject [s/op], ratio, ratio of minima): the times are the minima
+    over the rounds; ``ratio`` is the median over the rounds of subject/unit timed
+    back to back (paired: both see the same machine state), the headline figure; the ratio
+    of the minima (the least disturbed run of each) is the optimistic one.
     """
     unit()
     subject()
@@ -70,7 +73,7 @@ def interleaved(unit, unit_ops: int, subject, subject_ops: int, rounds: int
         tu.append(_time(unit) / unit_ops)
         ts.append(_time(subject) / subject_ops)
     u, t = min(tu), min(ts)
-    return u, t, t / u
+    return u, t, float(np.median(np.array(ts) / np.array(tu))), t / u
 
 
 def scalar_blocks(calls: int = 20_000):
@@ -163,20 +166,31 @@ def main() -> None:
     for name in backends:
         _backend(name)
         for n in (4, 1, 8):
-            u, t, r = interleaved(blocks, 20_000, calls(params, n, 200), 200, args.rounds)
+            u, t, r, r_min = interleaved(blocks, 20_000, calls(params, n, 200), 200,
+                                         args.rounds)
             target = f' (target <= {TARGETS["evaluate4_blocks"]:g})' if n == 4 else ''
             print(f'[{name:8s}] evaluate, {n} rows: {t * 1e6:7.1f} us = {r:6.1f} scalar blocks'
-                  f' of {u * 1e9:.0f} ns{target}')
-        ratios = []
-        for shaped in (False, True):
-            ratios.append(interleaved(nblock, args.rows, batch(params, args.rows, shaped),
-                                      args.rows, args.repeat))
-        (ue, te, re), (um, tm, rm) = ratios
-        u = min(ue, um)
-        print(f'[{name:8s}] batch mode 111, {args.rows} rows: evaluate {re:6.1f}, '
-              f'mfeval {rm:6.1f} numpy blocks per row of {u * 1e9:.1f} ns (target <= '
-              f'{TARGETS["batch_blocks_per_row"]:g}); {1e-6 / te:.2f} / {1e-6 / tm:.2f} M rows/s; '
-              f'mfeval/evaluate = {rm / re:.2f}')
+                  f' ({r_min:.1f} from the minima) of {u * 1e9:.0f} ns{target}')
+        (ue, te, re, re_min), (um, tm, rm, rm_min) = (
+            interleaved(nblock, args.rows, batch(params, args.rows, shaped), args.rows,
+                        args.repeat) for shaped in (False, True))
+        print(f'[{name:8s}] batch mode 111, {args.rows} rows: evaluate {re:6.1f} '
+              f'({re_min:.1f}), mfeval {rm:6.1f} ({rm_min:.1f}) numpy blocks per row of '
+              f'{min(ue, um) * 1e9:.1f} ns (target <= {TARGETS["batch_blocks_per_row"]:g}); '
+              f'{1e-6 / te:.2f} / {1e-6 / tm:.2f} M rows/s; mfeval/evaluate = {rm / re:.2f}')
+    if have_numba:      # the CPU cost per row: one thread (a loaded machine gives no 2nd core)
+        import numba
+
+        _backend('compiled')
+        threads = numba.get_num_threads()
+        numba.set_num_threads(1)
+        try:
+            _, _, r, r_min = interleaved(nblock, args.rows, batch(params, args.rows, False),
+                                         args.rows, args.repeat)
+        finally:
+            numba.set_num_threads(threads)
+        print(f'[compiled] batch mode 111, {args.rows} rows, one thread: evaluate {r:6.1f} '
+              f'({r_min:.1f}) numpy blocks per row (all cores: at best this / {threads})')
     kernels.set_enabled(None)
     if have_numba and not args.no_start:
         first, cached = start_times(args.tir)
