@@ -568,9 +568,14 @@ def _finish_compiled(plan: _Plan, cols: Array, omega_given: bool, finite: bool) 
     (kernels.parallel(mod) if n >= kernels.PARALLEL_N else mod.batch)(X, plan.pa, out)
     if plan.flip:
         out[:, _MIRROR_OUTPUTS + _MIRROR_ECHO] *= -1.0                  # E11
-    if _post()(cols, out, plan.M.limits, finite):
+    post = _post()
+    if post(cols, out, plan.M.limits, finite):
         _check_finite(cols)                 # raises, naming the inputs
+        post(_NO_INPUTS, out, plan.M.limits, finite)    # (defensive: finish unchecked)
     return out.T[:30]
+
+
+_NO_INPUTS = np.zeros((1, 1))
 
 
 def _inst_kya_q(F0: float, F1: float, a0: float, a1: float, K0: float) -> float:

@@ -225,3 +225,14 @@ def test_columns_fast_path_equals_inputs(params):
         np.testing.assert_array_equal(X, ref[:X.shape[0]])
         assert X.shape[0] == (8 if args[7] is not None else 7)
     assert declined == 6
+
+
+@pytest.mark.backend('compiled')
+def test_unconfirmed_input_alarm_still_finishes_the_outputs(model_backend, params, monkeypatch):
+    """If the compiled pass flags the inputs but the exact check finds nothing, the outputs
+    are still finished (instKya, clamp): defensive path of _finish_compiled."""
+    monkeypatch.setattr(steady_state, '_check_finite', lambda X: None)
+    out = evaluate(params, np.array([params.FNOMIN, np.nan, params.FNOMIN]), 0.0,
+                   np.array([0.0, 0.1, 0.2]), mode=111)
+    assert np.isfinite(out.as_array()).all()
+    assert out.instKya[2] == out.instKya[1]
