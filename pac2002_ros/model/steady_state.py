@@ -4,12 +4,21 @@
 array), ``forces`` the fast call used by the transient models and the node.  Rows are
 evaluated with plain floats for small N (backend ``PY``) and with numpy in cache-sized chunks
 for large N (backend ``NP``); both run the same formula code.
+
+With the compiled kernels (``kernels.py``, extra ``fast``) ``evaluate`` and ``mfeval`` take a
+lean path: the settings of a call (mode, mirroring, kernel, packed parameters) are resolved
+once per TireParams object and cached (``_Plan``), the inputs are copied once into the
+kernel's rows, one compiled loop evaluates the rows (parallel for long batches) and one
+compiled pass (``_post_rows``) checks the inputs and finishes the outputs.  Same results as
+the pure-Python path (tests: test_front_end.py, test_kernels.py).
 """
 
 from __future__ import annotations
 
 import functools
+import math
 import operator
+import threading
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -309,31 +318,51 @@ def _rows(params, M: Mode, cols: Array, omega_given: bool, phi) -> Array:
     return out
 
 
+_NDARRAY = np.ndarray
 _INPUT_NAMES = ('Fz', 'kappa', 'alpha', 'gamma', 'phit', 'Vx', 'P', 'omega')
 
 
-def _inputs(Fz, kappa, alpha, gamma, phit, Vx, P, omega, params) -> tuple[Array, bool]:
-    """Broadcast inputs into one (8, N) float array; apply the column-sum rules of spec §3.1."""
+def _inputs(Fz, kappa, alpha, gamma, phit, Vx, P, omega, params,
+            check: bool = True) -> tuple[Array, bool]:
+    """Broadcast inputs into one (8, N) float array; apply the column-sum rules of spec §3.1.
+
+    ``check=False`` leaves the finiteness test to the caller (:func:`_check_finite`; the
+    compiled front end folds it into its post-processing pass).
+    """
     P0 = params[0] if not hasattr(params, 'FNOMIN') else params
     vals = (Fz, kappa, alpha, gamma, phit, P0.LONGVL if Vx is None else Vx,
-            0.0 if P is None else P, 0.0 if omega is None else omega)
+            P0.INFLPRES if P is None else P, 0.0 if omega is None else omega)
     try:
-        n = max(v.size if isinstance(v, np.ndarray) else 1 if isinstance(v, (int, float))
-                else np.size(v) for v in vals)
+        n = 0
+        for v in vals:
+            s = (v.size if isinstance(v, np.ndarray) else 1 if isinstance(v, (int, float))
+                 else np.size(v))
+            if s > n:
+                n = s
         X = np.empty((8, n))
-        for i, v in enumerate(vals):
-            X[i] = v.ravel() if isinstance(v, np.ndarray) and v.ndim > 1 else v
+        i = 0
+        for v in vals:
+            if isinstance(v, np.ndarray) and v.ndim > 1:
+                v = v.ravel()
+            X[i] = v
+            i += 1
     except (ValueError, TypeError) as err:
         raise ModelInputError(f'inputs cannot be broadcast to one row count: {err}') from None
-    total = float(X.sum())       # finite unless some input is NaN/Inf (or the sum overflows)
-    if not total - total == 0.0 and not np.isfinite(X).all():
-        bad = [name for name, row in zip(_INPUT_NAMES, X, strict=True)
-               if not np.isfinite(row).all()]
-        raise ModelInputError(f'input {", ".join(bad)} contains NaN or Inf')
-    if P is None or X[6].sum() == 0.0:                                  # §3.1 column-sum rule
+    if check:
+        _check_finite(X)
+    if P is not None and X[6].sum() == 0.0:                             # §3.1 column-sum rule
         X[6] = P0.INFLPRES
     omega_given = omega is not None and X[7].sum() != 0.0
     return X, omega_given
+
+
+def _check_finite(X: Array) -> None:
+    """Raise ModelInputError naming every input row of X that holds a NaN or Inf."""
+    total = float(X.sum())       # finite unless some input is NaN/Inf (or the sum overflows)
+    if not total - total == 0.0 and not np.isfinite(X).all():
+        bad = [name for name, row in zip(_INPUT_NAMES, X, strict=False)
+               if not np.isfinite(row).all()]
+        raise ModelInputError(f'input {", ".join(bad)} contains NaN or Inf')
 
 
 @functools.lru_cache(maxsize=64)
@@ -415,19 +444,103 @@ def evaluate(params, Fz, kappa, alpha, gamma=0.0, phit=0.0, Vx=None, P=None, ome
     Outputs
         The 30 outputs of spec §3.16 as (N,) arrays (``a2`` = 2a, ``b2`` = 2b).
     """
-    return Outputs(*_evaluate(params, Fz, kappa, alpha, gamma, phit, Vx, P, omega, mode, preset,
-                              use_mode, side, _finite))
-
-
-def _evaluate(params, Fz, kappa, alpha, gamma, phit, Vx, P, omega, mode, preset, use_mode,
-              side, finite: bool) -> Array:
-    """``evaluate`` as the (30, N) output array (``mfeval`` returns its transpose)."""
-    M = _resolve_mode(mode, preset, use_mode)
+    plan = _plan(params, mode, preset, use_mode, side)
+    if plan.single and kernels.available():
+        cols, omega_given = (_columns(plan, Fz, kappa, alpha, gamma, phit, Vx, P, omega)
+                             or _inputs(Fz, kappa, alpha, gamma, phit, Vx, P, omega, params,
+                                        check=False))
+        return tuple.__new__(Outputs, _finish_compiled(plan, cols, omega_given, _finite))
     cols, omega_given = _inputs(Fz, kappa, alpha, gamma, phit, Vx, P, omega, params)
-    flip = mirrored(params, side, use_mode)
+    return tuple.__new__(Outputs, _finish(plan, cols, omega_given, _finite))
+
+
+class _Plan:
+    """What one (params, mode, preset, use_mode, side) resolves to, cached for repeated calls.
+
+    ``mods`` holds the compiled solver modules by ``omega_given`` (loaded on first use).
+    """
+
+    __slots__ = ('M', 'flip', 'mods', 'p0', 'pa', 'params', 'single', 'vx0')
+
+    def __init__(self, params, M: Mode, flip: bool) -> None:
+        self.params, self.M, self.flip = params, M, flip
+        self.single = hasattr(params, 'FNOMIN')     # one TireParams (else one per row)
+        P0 = params if self.single else params[0]
+        self.vx0, self.p0 = P0.LONGVL, P0.INFLPRES
+        self.mods: dict[bool, Any] = {}
+        self.pa = None
+
+    def module(self, omega_given: bool):
+        """Return the compiled ``_solve`` module of this plan (loaded once, then cached)."""
+        mod = self.mods.get(omega_given)
+        if mod is None:
+            self.pa = kernels.pack(self.params)     # before the module: another thread may
+            mod = kernels.steady_kernel(self.params, self.M, omega_given)   # read both
+            self.mods[omega_given] = mod
+        return mod
+
+
+_PLANS: dict[tuple, _Plan] = {}
+
+
+def _plan(params, mode, preset: str, use_mode, side) -> _Plan:
+    """Return the cached :class:`_Plan` of one call's settings (bad mode or side: raise)."""
+    key = (id(params), mode, preset, use_mode, side)
+    hit = _PLANS.get(key)
+    if hit is not None and hit.params is params:
+        return hit
+    plan = _Plan(params, _resolve_mode(mode, preset, use_mode), mirrored(params, side, use_mode))
+    if plan.single:                     # TireParams are frozen; a list of them is not cached
+        if len(_PLANS) > 256:
+            _PLANS.clear()
+        _PLANS[key] = plan
+    return plan
+
+
+def _columns(plan: _Plan, Fz, kappa, alpha, gamma, phit, Vx, P, omega):
+    """:func:`_inputs` for the common call, unchecked; None where it could differ.
+
+    N is taken from Fz (a float or a non-empty 1-D array) and every input assigned to its row
+    as :func:`_inputs` assigns it; anything that does not fit (other lengths, N-D arrays
+    not broadcastable to the row, strings) returns None and the general :func:`_inputs`
+    handles (and reports) it.  Returns ``(X, omega_given)`` with X (7, N) when omega is not
+    given (the kernel's rows), (8, N) when it is.
+    """
+    c = Fz.__class__
+    if c is _NDARRAY:
+        if Fz.ndim != 1 or not Fz.shape[0]:
+            return None
+        n = Fz.shape[0]
+    elif c is float or c is int:
+        n = 1
+    else:
+        return None
+    try:
+        if omega is None:
+            X = np.empty((7, n))
+        else:
+            X = np.empty((8, n))
+            X[7] = omega
+        X[0] = Fz
+        X[1] = kappa
+        X[2] = alpha
+        X[3] = gamma
+        X[4] = phit
+        X[5] = plan.vx0 if Vx is None else Vx
+        X[6] = plan.p0 if P is None else P
+    except (ValueError, TypeError):
+        return None
+    if P is not None and X[6].sum() == 0.0:                             # §3.1 column-sum rule
+        X[6] = plan.p0
+    return X, omega is not None and X[7].sum() != 0.0
+
+
+def _finish(plan: _Plan, cols: Array, omega_given: bool, finite: bool) -> Array:
+    """Rows of the checked (8, N) inputs -> the (30, N) outputs, on the pure-Python path."""
+    M, flip = plan.M, plan.flip
     if flip:
         cols[_MIRROR_INPUTS, :] *= -1.0                                 # E10
-    full = _rows(params, M, cols, omega_given, None)
+    full = _rows(plan.params, M, cols, omega_given, None)
     if flip:
         full[_MIRROR_OUTPUTS + _MIRROR_ECHO, :] *= -1.0                 # E11
     out = full[:30]
@@ -438,6 +551,130 @@ def _evaluate(params, Fz, kappa, alpha, gamma, phit, Vx, P, omega, mode, preset,
     if finite:
         out = _sanitize(out)
     return out
+
+
+def _finish_compiled(plan: _Plan, cols: Array, omega_given: bool, finite: bool) -> Array:
+    """As :func:`_finish` on the compiled kernel, the post-processing in one compiled pass.
+
+    The input check runs after the kernel (which is IEEE-safe on any input): one compiled
+    call (:func:`_post_rows`) tests the inputs, applies the muy rule, E122 and the clamp.
+    """
+    rows, n = cols.shape
+    if plan.flip:
+        cols[_MIRROR_INPUTS, :] *= -1.0                                 # E10
+    mod = plan.mods.get(omega_given) or plan.module(omega_given)
+    X = cols if omega_given or rows == 7 else cols[:7]
+    out = np.empty((n, _NCOL))              # row-major: each row's outputs written at once
+    (kernels.parallel(mod) if n >= kernels.PARALLEL_N else mod.batch)(X, plan.pa, out)
+    if plan.flip:
+        out[:, _MIRROR_OUTPUTS + _MIRROR_ECHO] *= -1.0                  # E11
+    post = _post()
+    if post(cols, out, plan.M.limits, finite):
+        _check_finite(cols)                 # raises, naming the inputs
+        post(_NO_INPUTS, out, plan.M.limits, finite)    # (defensive: finish unchecked)
+    return out.T[:30]
+
+
+_NO_INPUTS = np.zeros((1, 1))
+
+
+def _inst_kya_q(F0: float, F1: float, a0: float, a1: float, K0: float) -> float:
+    """E122 between two consecutive rows: dFy/dalpha, or Kya where the quotient is not finite.
+
+    Plain floats: the small-N path calls it from Python, the compiled front end compiles it
+    (numba, :func:`_post`).  x/0 (±Inf or NaN in MFeval) is not finite either.
+    """
+    d = a1 - a0
+    q = (F1 - F0) / d if d != 0.0 else math.inf
+    return q if q - q == 0.0 else K0                                    # finite test
+
+
+_FY, _ALPHA_P, _KYA, _MUY, _INSTKYA = (_S[n] for n in ('Fy', 'alpha_p', 'Kya', 'muy',
+                                                        'instKya'))
+
+
+def _zero_sum(a) -> float:
+    """Sum of ``a * 0`` over a flat array: 0 if every value is finite, NaN otherwise.
+
+    Compiled with reassociation only (a vectorised reduction; NaN/Inf semantics kept).
+    """
+    z = 0.0
+    for i in range(a.shape[0]):
+        z += a[i] * 0.0
+    return z
+
+
+def _post_rows(X, out, limits: bool, finite: bool) -> int:
+    """Finish the kernel's (N, 34) rows ``out`` in place: the compiled front end's pass.
+
+    Returns 1 (``out`` untouched) when the inputs X (rows, N) hold a NaN or Inf, else 0
+    after: the §3.15.6 muy rule (if ``limits``), instKya (E122, :func:`_inst_kya_q`) and,
+    if ``finite``, the last-resort clamp of :func:`_sanitize` on the 30 outputs (needed only
+    when some raw output is not finite: instKya and |muy| of finite rows are finite).  Same
+    results as the numpy steps of :func:`_finish`; one pass over the rows (compiled by
+    :func:`_post`).
+    """
+    if _zero_sum(X.reshape(X.size)) != 0.0:
+        return 1
+    n = out.shape[0]
+    z, low, nan = 0.0, 0.0, False
+    for i in range(n):
+        row = out[i]
+        z += _zero_sum(row)
+        v = row[_MUY]
+        if v != v:
+            nan = True
+        elif v < low:
+            low = v
+        if i > 0:
+            prev = out[i - 1]
+            prev[_INSTKYA] = _inst_kya_q(prev[_FY], row[_FY], prev[_ALPHA_P], row[_ALPHA_P],
+                                         prev[_KYA])
+    if n > 1:
+        out[n - 1, _INSTKYA] = out[n - 2, _INSTKYA]
+    elif n == 1:
+        out[0, _INSTKYA] = 0.0
+    if limits and low < 0.0 and not nan:    # §3.15.6: np.min(muy) < 0 (NaN: no)
+        for i in range(n):
+            out[i, _MUY] = abs(out[i, _MUY])
+    if finite and z != 0.0:                 # some raw value not finite: the clamp
+        for i in range(n):
+            for j in range(30):
+                v = out[i, j]
+                if v - v != 0.0:
+                    out[i, j] = 0.0
+    return 0
+
+
+_POST: list = []
+_POST_LOCK = threading.Lock()
+
+
+def _post():
+    """Return :func:`_post_rows` compiled (numba; one signature, nothing compiles later).
+
+    Compiled on the first compiled ``evaluate``/``mfeval`` of a process and cached on disk
+    by numba (next to this file, else numba's user cache; without a writable place it is
+    compiled per process); about 1 s the first time on a machine, milliseconds after.
+    """
+    if _POST:
+        return _POST[0]
+    with _POST_LOCK:
+        if not _POST:
+            from numba import njit
+            from numba.extending import register_jitable
+
+            register_jitable(_inst_kya_q)
+            register_jitable(fastmath={'reassoc'})(_zero_sum)
+            opts = dict(error_model='numpy', nogil=True)
+            try:
+                disp = njit(cache=True, **opts)(_post_rows)
+            except RuntimeError:        # numba: no writable cache location for this file
+                disp = njit(**opts)(_post_rows)
+            disp.compile('int64(float64[:, ::1], float64[:, ::1], boolean, boolean)')
+            disp.disable_compile()
+            _POST.append(disp)
+    return _POST[0]
 
 
 def _inst_kya(Fy: Array, alpha: Array, Kya: Array) -> Array:
@@ -452,10 +689,7 @@ def _inst_kya(Fy: Array, alpha: Array, Kya: Array) -> Array:
         return np.zeros(1)
     if n <= SMALL_N:
         F, a, K = Fy.tolist(), alpha.tolist(), Kya.tolist()
-        k = []
-        for i in range(n - 1):
-            q = PY.div(F[i + 1] - F[i], a[i + 1] - a[i])
-            k.append(q if q - q == 0.0 else K[i])                       # finite test
+        k = [_inst_kya_q(F[i], F[i + 1], a[i], a[i + 1], K[i]) for i in range(n - 1)]
         k.append(k[-1])
         return np.array(k)
     with np.errstate(all='ignore'):
@@ -477,10 +711,21 @@ def mfeval(tir_or_params, inputs, mode: int = 111, preset: str = 'mfeval') -> Ar
     x = np.asarray(inputs, dtype=float)
     if x.ndim != 2 or not 6 <= x.shape[1] <= 8:
         raise ModelInputError(f'inputs must be an (N, 6..8) array, got shape {x.shape}')
-    P = x[:, 6] if x.shape[1] >= 7 else None
-    omega = x[:, 7] if x.shape[1] >= 8 else None
-    return _evaluate(params, x[:, 0], x[:, 1], x[:, 2], x[:, 3], x[:, 4], x[:, 5], P, omega,
-                     mode, preset, None, None, True).T
+    plan = _plan(params, mode, preset, None, None)
+    fast = plan.single and kernels.available()
+    n, k = x.shape
+    rows = 8 if k == 8 or not fast else 7   # as _inputs builds it (compiled: omega if given)
+    cols = np.empty((rows, n))
+    for s in range(0, n, CHUNK):            # x transposed in cache-sized blocks (2.5x faster)
+        cols[:k, s:s + CHUNK] = x[s:s + CHUNK].T
+    if k < 7 or cols[6].sum() == 0.0:                                   # §3.1 column-sum rule
+        cols[6] = plan.p0
+    if rows == 8 and k < 8:
+        cols[7] = 0.0                       # omega not given
+    omega_given = k == 8 and cols[7].sum() != 0.0
+    if not fast:
+        _check_finite(cols)
+    return (_finish_compiled if fast else _finish)(plan, cols, omega_given, True).T
 
 
 def forces(params, Fz, kappa, alpha, gamma=0.0, phit=0.0, Vx=None, omega=None, phi=None,
