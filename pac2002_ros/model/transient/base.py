@@ -386,8 +386,8 @@ class TransientModel:
             raise ModelInputError(f'wheel index must be in 0..{self._n - 1}, got {i!r}')
         if not hasattr(params, 'FNOMIN'):
             raise ModelInputError(f'set_params needs a TireParams, got {type(params).__name__}')
-        states = self.states()
-        old, st = self._const[i], states[i]
+        fast = self._fast
+        old, st = self._const[i], fast.state(i) if fast is not None else self._state[i]
         new = self._constants(params)
         if self.road_transition and params is not old.P and params != old.P:
             prev = self._old[i]
@@ -400,8 +400,11 @@ class TransientModel:
             self._old[i] = None
             st = self._invalidate(st)._replace(tr=NO_BLEND)
         self._const[i] = new
-        states[i] = st
-        self._state = states
+        if fast is not None and fast.update_wheel(i, new, self._old[i], st):
+            return                          # same step module (a live scaling.* / W.mu)
+        if fast is not None:
+            self._state = fast.states()
+        self._state[i] = st
         self._replan(build=False)
 
     def reset(self, mask=None) -> None:

@@ -86,6 +86,7 @@ def _model_class(name: str):
 
 # --- NamedTuples as flat rows ----------------------------------------------------------------
 
+@functools.cache
 def _nested(cls) -> dict[str, type]:
     """Fields of NamedTuple ``cls`` that are NamedTuples themselves (from its annotations)."""
     hints = typing.get_type_hints(cls)
@@ -421,8 +422,9 @@ def _module(spec, cls, root, imports, used, fns, lfn, law_src, steps) -> str:
 class CompiledStep:
     """The arrays of one compiled step module for the wheels of a model."""
 
-    def __init__(self, mod: ModuleType, model) -> None:
+    def __init__(self, mod: ModuleType, model, spec: StepSpec) -> None:
         cls = type(model)
+        self.spec = spec
         self._state_cls = type(cls.initial)
         self._model = model
         n = self._n = model.n_wheels
@@ -459,6 +461,26 @@ class CompiledStep:
             self._model._columns(wheel)          # raises, naming the non-finite input
             raise ModelInputError('inputs are not finite')    # not reached: _columns raised
         return self.out.tolist()
+
+    def update_wheel(self, i: int, c, old, state) -> bool:
+        """Set wheel ``i``'s parameters, previous law and state in place, if this module fits.
+
+        Returns False (nothing changed) when the wheel now needs another step module.
+        """
+        key = (self.spec.mode, self.spec.structure)
+        if (c.M, kernels.structure(c.P)) != key or (
+                old is not None and state.tr.on > 0.0
+                and (old.M, kernels.structure(old.P)) != key):
+            return False
+        self.PA[i] = kernels.pack(c.P)
+        self.PO[i] = kernels.pack((old or c).P)
+        self.C[i] = c.C
+        self.S[i] = flatten(state)
+        return True
+
+    def state(self, i: int):
+        """Return wheel ``i``'s state NamedTuple."""
+        return unflatten(self._state_cls, self.S[i].tolist())
 
     def load_states(self, states) -> None:
         """Set the state arrays from per-wheel state NamedTuples."""
@@ -498,7 +520,7 @@ def plan(model, build: bool) -> CompiledStep | None:
         mod = kernels.load(spec)
     else:
         return None
-    return CompiledStep(mod, model)
+    return CompiledStep(mod, model, spec)
 
 
 __all__ = ['CompiledStep', 'StepSpec', 'flat_fields', 'flatten', 'generate', 'plan', 'spec_of',
