@@ -91,6 +91,13 @@ def scalar_blocks(calls: int = 20_000):
     return run
 
 
+def scalar_block_s(calls: int = 200_000, repeats: int = 5) -> float:
+    """Median time [s] of one scalar block of :func:`scalar_blocks` (other benches' unit)."""
+    run = scalar_blocks(calls)
+    run()
+    return float(np.median([_time(run) for _ in range(repeats)])) / calls
+
+
 def numpy_block(n: int):
     """Return a function evaluating the block as one numpy expression over ``n`` rows."""
     x = np.random.default_rng(0).uniform(-0.5, 0.5, n)
