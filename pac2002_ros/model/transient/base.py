@@ -154,10 +154,10 @@ def travel(Vx: float, VXLOW: float, dt: float) -> float:
 
 def law_hook(row):
     """Return the Python ``law(P, ...)`` of ``wheel_step`` for a bound law row."""
-    make = Forces._make
+    new = tuple.__new__
 
     def law(_P, Fz, kappa, alpha, gamma, phit, Vx, omega, phi):
-        return make(row(Fz, kappa, alpha, gamma, phit, Vx, omega, phi))
+        return new(Forces, row(Fz, kappa, alpha, gamma, phit, Vx, omega, phi))
     return law
 
 
