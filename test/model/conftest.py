@@ -60,3 +60,40 @@ def model_backend(request):
     prev = kernels.set_enabled(request.param == 'compiled')
     yield request.param
     kernels.set_enabled(prev)
+
+
+class Identity:
+    """Compare the pure-Python and the compiled path (issue 9: identical to 1e-12)."""
+
+    @staticmethod
+    def both(fn):
+        """Return ``fn()`` on the pure-Python path and on the compiled path."""
+        prev = kernels.set_enabled(False)
+        try:
+            ref = fn()
+            kernels.set_enabled(True)
+            got = fn()
+        finally:
+            kernels.set_enabled(prev)
+        return ref, got
+
+    @staticmethod
+    def close(ref, got, what, finite: bool = False):
+        """Fail unless ``got`` equals ``ref`` to 1e-12 (relative, absolute below 1)."""
+        import numpy as np
+
+        ref, got = np.asarray(ref), np.asarray(got)
+        assert ref.shape == got.shape, what
+        if finite:
+            assert np.isfinite(got).all(), what
+        bad = np.abs(got - ref) > 1e-12 * np.maximum(1.0, np.abs(ref))
+        if bad.any():
+            idx = tuple(np.argwhere(bad)[0])
+            pytest.fail(f'{what}: at {idx} python {ref[idx]!r} compiled {got[idx]!r}')
+
+
+@pytest.fixture
+def identity():
+    """The compiled-vs-Python comparison helpers (:class:`Identity`)."""
+    return Identity
+

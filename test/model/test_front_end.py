@@ -26,24 +26,8 @@ TIR = Path(__file__).resolve().parents[1] / 'data' / 'tir'
 needs_numba = pytest.mark.skipif(kernels._numba() is None, reason='numba not installed (fast)')
 
 
-def _both(fn):
-    """``fn()`` on the pure-Python path and on the compiled path."""
-    prev = kernels.set_enabled(False)
-    try:
-        ref = fn()
-        kernels.set_enabled(True)
-        got = fn()
-    finally:
-        kernels.set_enabled(prev)
-    return ref, got
 
 
-def _close(ref, got, what):
-    ref, got = np.asarray(ref), np.asarray(got)
-    assert ref.shape == got.shape, what
-    assert np.isfinite(got).all(), what
-    bad = np.abs(got - ref) > 1e-12 * np.maximum(1.0, np.abs(ref))
-    assert not bad.any(), f'{what}: first difference at {tuple(np.argwhere(bad)[0])}'
 
 
 def _rows(p, n, seed=3):
@@ -58,7 +42,7 @@ def _rows(p, n, seed=3):
 @pytest.mark.parametrize('side', [None, 'left', 'right'])
 @pytest.mark.parametrize('code', [111, 121, 211, 222])
 @pytest.mark.parametrize('tire', ['pac2002_235_60R16', 'HMMWV_Pac02Tire'])
-def test_small_n_identical(model_backend, tire, code, side):
+def test_small_n_identical(model_backend, tire, code, side, identity):
     logging.disable(logging.WARNING)
     p = read_tir(TIR / f'{tire}.tir')
     for n in (1, 2, 4, 9):
@@ -73,14 +57,15 @@ def test_small_n_identical(model_backend, tire, code, side):
         }
         for name, kw in calls.items():
             for preset in ('mfeval', 'pac2002'):
-                ref, got = _both(lambda kw=kw, preset=preset: evaluate(
+                ref, got = identity.both(lambda kw=kw, preset=preset: evaluate(
                     p, mode=code, preset=preset, side=side, **kw).as_array())
-                _close(ref, got, f'{tire} {code} {preset} side={side} N={n} {name}')
+                identity.close(ref, got, f'{tire} {code} {preset} side={side} N={n} {name}',
+                               finite=True)
 
 
 @needs_numba
 @pytest.mark.backend('python')
-def test_batch_and_mfeval_identical(model_backend):
+def test_batch_and_mfeval_identical(model_backend, identity):
     logging.disable(logging.WARNING)
     p = read_tir(TIR / 'pac2002_235_60R16.tir')
     for n in (5, steady_state.CHUNK + 7):            # small; chunked copy, parallel loop
@@ -91,12 +76,12 @@ def test_batch_and_mfeval_identical(model_backend):
         om = np.random.default_rng(6).uniform(-150, 150, (n, 1))
         for cols in (X, np.hstack((X, np.full((n, 1), 2.0e5))),
                      np.hstack((X, np.zeros((n, 1)), om)), np.hstack((X, np.zeros((n, 2))))):
-            ref, got = _both(lambda cols=cols: mfeval(p, cols, 111))
-            _close(ref, got, f'mfeval {cols.shape}')
+            ref, got = identity.both(lambda cols=cols: mfeval(p, cols, 111))
+            identity.close(ref, got, f'mfeval {cols.shape}', finite=True)
             kw = dict(rows, **({'P': cols[:, 6]} if cols.shape[1] > 6 else {}),
                       **({'omega': cols[:, 7]} if cols.shape[1] > 7 else {}))
-            _close(evaluate(p, mode=111, **kw).as_array(), got,
-                   f'evaluate = mfeval {cols.shape}')
+            identity.close(evaluate(p, mode=111, **kw).as_array(), got,
+                           f'evaluate = mfeval {cols.shape}', finite=True)
 
 
 @pytest.mark.parametrize('n', [4, 5000])

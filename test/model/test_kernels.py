@@ -34,26 +34,8 @@ def _inputs(p, n, seed=5):
                 phit=rng.uniform(-1, 1, n), Vx=rng.uniform(-40, 40, n))
 
 
-def _both(fn):
-    """``fn()`` on the pure-Python path and on the compiled path."""
-    prev = kernels.set_enabled(False)
-    try:
-        ref = fn()
-        kernels.set_enabled(True)
-        got = fn()
-    finally:
-        kernels.set_enabled(prev)
-    return ref, got
 
 
-def _close(ref, got, what):
-    ref, got = np.asarray(ref), np.asarray(got)
-    assert ref.shape == got.shape, what
-    bad = np.abs(got - ref) > 1e-12 * np.maximum(1.0, np.abs(ref))
-    if bad.any():
-        idx = np.argwhere(bad)[0]
-        pytest.fail(f'{what}: at {tuple(idx)} python {ref[tuple(idx)]!r} compiled '
-                    f'{got[tuple(idx)]!r}')
 
 
 @needs_numba
@@ -62,7 +44,7 @@ def _close(ref, got, what):
 @pytest.mark.parametrize('preset', ['mfeval', 'pac2002'])
 @pytest.mark.parametrize('code', CODES)
 @pytest.mark.parametrize('tire', TIRES)
-def test_evaluate_identical(model_backend, tire, code, preset, omega):
+def test_evaluate_identical(model_backend, tire, code, preset, omega, identity):
     # batch (numpy on the Python path) and small N (plain floats): both equal the kernel
     p = _params(tire)
     for n in (5, 300):
@@ -70,19 +52,19 @@ def test_evaluate_identical(model_backend, tire, code, preset, omega):
         rows['Fz'][0] = 0.0
         rows['Vx'][1] = 0.0
         om = np.random.default_rng(1).uniform(-150, 150, n) if omega else None
-        ref, got = _both(lambda rows=rows, om=om, n=n: steady_state.mfeval(
+        ref, got = identity.both(lambda rows=rows, om=om, n=n: steady_state.mfeval(
             p, np.column_stack([rows[k] for k in ('Fz', 'kappa', 'alpha', 'gamma', 'phit',
                                                   'Vx')] + ([np.full(n, p.INFLPRES), om]
                                                             if om is not None else [])),
             code, preset))
-        _close(ref, got, f'{tire}-{code}-{preset} N={n}')
+        identity.close(ref, got, f'{tire}-{code}-{preset} N={n}')
 
 
 @needs_numba
 @pytest.mark.backend('python')
 @pytest.mark.parametrize('turn_slip', [False, True], ids=('plain', 'turn-slip'))
 @pytest.mark.parametrize('tire', TIRES)
-def test_forces_identical(model_backend, tire, turn_slip):
+def test_forces_identical(model_backend, tire, turn_slip, identity):
     p = _params(tire)
     M = Mode.transient(turn_slip)
     rows = _inputs(p, 40, seed=9)
@@ -94,11 +76,11 @@ def test_forces_identical(model_backend, tire, turn_slip):
         return [solve(*(float(rows[k][i]) for k in ('Fz', 'kappa', 'alpha', 'gamma', 'phit',
                                                     'Vx')), float(om[i]), phi[i])
                 for i in range(40)]
-    ref, got = _both(per_row)
-    _close(ref, got, f'{tire} forces_solver')
-    ref, got = _both(lambda: steady_state.forces(p, omega=om, mode=M, phi=None if not turn_slip
-                                                 else phi, **rows))
-    _close(ref, got, f'{tire} forces')
+    ref, got = identity.both(per_row)
+    identity.close(ref, got, f'{tire} forces_solver')
+    ref, got = identity.both(lambda: steady_state.forces(
+        p, omega=om, mode=M, phi=None if not turn_slip else phi, **rows))
+    identity.close(ref, got, f'{tire} forces')
 
 
 @pytest.mark.backend('compiled')
@@ -182,7 +164,7 @@ def test_generated_source_is_registered(model_backend):
 
 
 @pytest.mark.backend('compiled')
-def test_prefetch_fills_the_disk_cache_in_a_child(model_backend, tmp_path, monkeypatch):
+def test_prefetch_fills_the_disk_cache_in_a_child(model_backend, tmp_path, monkeypatch, identity):
     # the node's way to compile off its process: afterwards, building a model only loads
     monkeypatch.setenv(kernels.ENV_CACHE, str(tmp_path))
     # Q_V1 != 0 (structural: the E23 iteration is compiled in) makes the spec new here
@@ -197,18 +179,18 @@ def test_prefetch_fills_the_disk_cache_in_a_child(model_backend, tmp_path, monke
     stem = next(tmp_path.glob('k_*.py')).stem
     assert any((tmp_path / '__pycache__').glob(f'{stem}.kernel-*.nbi'))
     row = (p.FNOMIN, 0.1, 0.05, 0.01, 0.0, 20.0, None)      # omega estimated by E23
-    ref, got = _both(lambda: steady_state.forces_row(p, M, *row))
-    _close(ref, got, 'Q_V1 != 0')
+    ref, got = identity.both(lambda: steady_state.forces_row(p, M, *row))
+    identity.close(ref, got, 'Q_V1 != 0')
 
 
 @needs_numba
 @pytest.mark.backend('python')
-def test_parallel_batch_identical(model_backend):
+def test_parallel_batch_identical(model_backend, identity):
     # the prange row loop (N >= PARALLEL_N) against the numpy batch of the Python path
     p = _params('pac2002_235_60R16')
     rows = _inputs(p, kernels.PARALLEL_N + 17, seed=11)
-    ref, got = _both(lambda: steady_state.evaluate(p, mode=111, **rows).as_array())
-    _close(ref, got, 'parallel batch')
-    ref, got = _both(lambda: steady_state.forces(p, omega=np.full(rows['Vx'].size, 40.0),
+    ref, got = identity.both(lambda: steady_state.evaluate(p, mode=111, **rows).as_array())
+    identity.close(ref, got, 'parallel batch')
+    ref, got = identity.both(lambda: steady_state.forces(p, omega=np.full(rows['Vx'].size, 40.0),
                                                  mode=Mode.transient(False), **rows))
-    _close(ref, got, 'parallel forces')
+    identity.close(ref, got, 'parallel forces')

@@ -49,11 +49,6 @@ def _script(model, P, steps: int = 160) -> np.ndarray:
     return np.array(out)
 
 
-def _close(ref, got, what):
-    bad = np.abs(got - ref) > 1e-12 * np.maximum(1.0, np.abs(ref))
-    if bad.any():
-        idx = tuple(np.argwhere(bad)[0])
-        pytest.fail(f'{what}: at {idx} python {ref[idx]!r} compiled {got[idx]!r}')
 
 
 @needs_numba
@@ -62,7 +57,7 @@ def _close(ref, got, what):
 @pytest.mark.parametrize('turn_slip', [False, True], ids=('no-ts', 'ts'))
 @pytest.mark.parametrize('name', sorted(MODELS))
 @pytest.mark.parametrize('tire', TIRES)
-def test_compiled_step_identical(model_backend, tire, name, turn_slip, preset):
+def test_compiled_step_identical(model_backend, tire, name, turn_slip, preset, identity):
     """Every shared tyre, model, preset, with and without turn slip: identical to 1e-12."""
     P = _params(tire)
     runs = []
@@ -72,8 +67,7 @@ def test_compiled_step_identical(model_backend, tire, name, turn_slip, preset):
         assert m.compiled is on
         runs.append(_script(m, P))
         assert m.compiled is on                       # swaps and resets keep the kernel
-    _close(*runs, f'{tire} {name} ts={turn_slip} {preset}')
-    assert np.all(np.isfinite(runs[1]))
+    identity.close(*runs, f'{tire} {name} ts={turn_slip} {preset}', finite=True)
 
 
 @needs_numba
