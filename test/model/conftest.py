@@ -78,6 +78,16 @@ class Identity:
         return ref, got
 
     @staticmethod
+    def rows(p, n: int, seed: int = 5) -> dict:
+        """Random operating points over the whole range (inputs of ``evaluate``)."""
+        import numpy as np
+
+        rng = np.random.default_rng(seed)
+        return dict(Fz=rng.uniform(0.0, 2.5, n) * p.FNOMIN, kappa=rng.uniform(-1.2, 1.2, n),
+                    alpha=rng.uniform(-1.2, 1.2, n), gamma=rng.uniform(-0.3, 0.3, n),
+                    phit=rng.uniform(-1, 1, n), Vx=rng.uniform(-40, 40, n))
+
+    @staticmethod
     def close(ref, got, what, finite: bool = False):
         """Fail unless ``got`` equals ``ref`` to 1e-12 (relative, absolute below 1)."""
         import numpy as np

@@ -26,17 +26,6 @@ TIR = Path(__file__).resolve().parents[1] / 'data' / 'tir'
 needs_numba = pytest.mark.skipif(kernels._numba() is None, reason='numba not installed (fast)')
 
 
-
-
-
-
-def _rows(p, n, seed=3):
-    rng = np.random.default_rng(seed)
-    return dict(Fz=rng.uniform(0.0, 2.5, n) * p.FNOMIN, kappa=rng.uniform(-1.2, 1.2, n),
-                alpha=rng.uniform(-1.2, 1.2, n), gamma=rng.uniform(-0.3, 0.3, n),
-                phit=rng.uniform(-1, 1, n), Vx=rng.uniform(-40, 40, n))
-
-
 @needs_numba
 @pytest.mark.backend('python')
 @pytest.mark.parametrize('side', [None, 'left', 'right'])
@@ -46,7 +35,7 @@ def test_small_n_identical(model_backend, tire, code, side, identity):
     logging.disable(logging.WARNING)
     p = read_tir(TIR / f'{tire}.tir')
     for n in (1, 2, 4, 9):
-        rows = _rows(p, n)
+        rows = identity.rows(p, n)
         om = np.random.default_rng(4).uniform(-150, 150, n)
         calls = {
             'arrays': dict(rows),
@@ -70,7 +59,7 @@ def test_batch_and_mfeval_identical(model_backend, identity):
     p = read_tir(TIR / 'pac2002_235_60R16.tir')
     for n in (5, steady_state.CHUNK + 7):            # small; chunked copy, parallel loop
         assert n < kernels.PARALLEL_N or n > steady_state.CHUNK
-        rows = _rows(p, n, seed=8)
+        rows = identity.rows(p, n, seed=8)
         rows['alpha'][2:4] = 0.1                     # equal consecutive alphas (E122 fallback)
         X = np.column_stack([rows[k] for k in ('Fz', 'kappa', 'alpha', 'gamma', 'phit', 'Vx')])
         om = np.random.default_rng(6).uniform(-150, 150, (n, 1))

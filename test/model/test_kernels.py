@@ -27,17 +27,6 @@ def _params(tire):
     return read_tir(TIR / f'{tire}.tir')
 
 
-def _inputs(p, n, seed=5):
-    rng = np.random.default_rng(seed)
-    return dict(Fz=rng.uniform(0.0, 2.5, n) * p.FNOMIN, kappa=rng.uniform(-1.2, 1.2, n),
-                alpha=rng.uniform(-1.2, 1.2, n), gamma=rng.uniform(-0.3, 0.3, n),
-                phit=rng.uniform(-1, 1, n), Vx=rng.uniform(-40, 40, n))
-
-
-
-
-
-
 @needs_numba
 @pytest.mark.backend('python')
 @pytest.mark.parametrize('omega', [False, True], ids=('omega-est', 'omega-given'))
@@ -48,7 +37,7 @@ def test_evaluate_identical(model_backend, tire, code, preset, omega, identity):
     # batch (numpy on the Python path) and small N (plain floats): both equal the kernel
     p = _params(tire)
     for n in (5, 300):
-        rows = _inputs(p, n)
+        rows = identity.rows(p, n)
         rows['Fz'][0] = 0.0
         rows['Vx'][1] = 0.0
         om = np.random.default_rng(1).uniform(-150, 150, n) if omega else None
@@ -67,7 +56,7 @@ def test_evaluate_identical(model_backend, tire, code, preset, omega, identity):
 def test_forces_identical(model_backend, tire, turn_slip, identity):
     p = _params(tire)
     M = Mode.transient(turn_slip)
-    rows = _inputs(p, 40, seed=9)
+    rows = identity.rows(p, 40, seed=9)
     om = np.random.default_rng(2).uniform(-150, 150, 40)
     phi = np.random.default_rng(3).uniform(-0.5, 0.5, 40) if turn_slip else [None] * 40
 
@@ -188,7 +177,7 @@ def test_prefetch_fills_the_disk_cache_in_a_child(model_backend, tmp_path, monke
 def test_parallel_batch_identical(model_backend, identity):
     # the prange row loop (N >= PARALLEL_N) against the numpy batch of the Python path
     p = _params('pac2002_235_60R16')
-    rows = _inputs(p, kernels.PARALLEL_N + 17, seed=11)
+    rows = identity.rows(p, kernels.PARALLEL_N + 17, seed=11)
     ref, got = identity.both(lambda: steady_state.evaluate(p, mode=111, **rows).as_array())
     identity.close(ref, got, 'parallel batch')
     ref, got = identity.both(lambda: steady_state.forces(p, omega=np.full(rows['Vx'].size, 40.0),
