@@ -459,18 +459,7 @@ class TireNode(InputCallbacks, ParameterChanges, Node):
 
 
 def main(args: Sequence[str] | None = None) -> int:
-    """Run the tire node until Ctrl-C or shutdown (``ros_main.run``).
-
-    Parameters
-    ----------
-    args : sequence of str, optional
-        Command line including the program name; default ``sys.argv``.
-
-    Returns
-    -------
-    int
-        0 on a normal end, 2 on an invalid startup parameter or tire file.
-    """
+    """Run the tire node until Ctrl-C or shutdown: ``ros_main.run(TireNode, args)``."""
     return run(TireNode, args)
 
 
