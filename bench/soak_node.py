@@ -8,15 +8,21 @@ from this process:
 * every 0.5 s a random *valid* parameter change (scaling.*, W.mu, max_catchup,
   slip_decimation, output_point, and now and then a tir_file or transient_model swap),
   which must be accepted; every 2 s an *invalid* one, which must be rejected;
-* every 1 s a malformed payload on a random input topic (raw bytes: truncated, lying string
-  lengths, foreign encapsulations);
+* every 1 s (``--malformed-hz``) a malformed payload on a random input topic (raw bytes:
+  truncated, lying string lengths, foreign encapsulations), from a DDS participant of its own
+  (a second rclpy context) with best-effort, keep-last-1 writers: what a hostile or broken
+  process on the domain sends. The valid feed and the parameter requests never share a
+  writer or a participant with it, and every malformed payload is as long as a valid
+  message can be or shorter (no raw publish the writer must refuse);
 * every 10 s a stale/recover cycle: wheel ``rr`` is not fed for 1.5 x input_timeout, must
   publish zero wrenches meanwhile, then non-zero ones again.
 
 Prints the child's RSS over time (and its slope), the achieved step rate (all and slowest
 10 s window), the arrival period of the ``fl`` wrenches (p50, p99.9, max; also the longest
 within 1 s after each tir_file change: the "stall" of a live tire swap), the parameter
-request counts, the stale cycles and whether the child crashed. ``--json PATH`` writes the
+request counts, the stale cycles, the node's rejected-input count over time (from its
+/diagnostics: it must rise by about one per malformed payload to the end) and whether the
+child crashed. ``--json PATH`` writes the
 numbers for the test suite (test/ros/test_soak.py). Targets: RSS growth <= 2 MB over 30 min,
 rate >= 99.5 %, no crash.
 
@@ -56,6 +62,12 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument('--executor', default='events', choices=('events', 'single'))
     p.add_argument('--no-swaps', action='store_true', help='no tir_file/transient_model swaps')
     p.add_argument('--no-malformed', action='store_true', help='no malformed payloads')
+    p.add_argument('--malformed-hz', type=float, default=1.0,
+                   help='malformed payloads per second (default 1)')
+    p.add_argument('--rss-from', type=float, default=60.0,
+                   help='RSS slope and growth from this time on [s] (at most half the run): '
+                   'the first minute holds one-off growth (first build of every tire and model '
+                   'the soak swaps in, lazy imports)')
     p.add_argument('--seed', type=int, default=1)
     p.add_argument('--json', default=None, help='write the results here')
     return p
@@ -115,10 +127,12 @@ def _malformed(rng: random.Random, valid_twist: bytes) -> tuple[str, bytes]:
 
 def run(args: argparse.Namespace) -> dict:
     """Run the soak; return the results."""
+    from diagnostic_msgs.msg import DiagnosticArray
     from rcl_interfaces.srv import SetParameters
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.parameter import Parameter
+    from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
     from rclpy.serialization import serialize_message
 
     from pac2002_ros import ros_io, ros_wire
@@ -156,7 +170,24 @@ def run(args: argparse.Namespace) -> dict:
     for w in arrivals:
         node.create_subscription(ros_io.WrenchStamped, f'{w}/wrench', on_wrench(w),
                                  ros_io.OUTPUT_QOS, raw=True)
+    rejected: list[tuple[float, int]] = []   # (time, the node's rejected inputs, all wheels)
+
+    def on_diagnostics(msg: DiagnosticArray) -> None:
+        n = [int(v.value) for s in msg.status for v in s.values if v.key == 'rejected']
+        if n:
+            rejected.append((clock(), sum(n)))
+    node.create_subscription(DiagnosticArray, '/diagnostics', on_diagnostics, 10)
     client = node.create_client(SetParameters, '/tire_node/set_parameters')
+    # the hostile sender: a participant of its own, best effort, keep last 1 (never blocks,
+    # never keeps a history); publishing needs no executor
+    bad_ctx = rclpy.Context()
+    rclpy.init(context=bad_ctx)
+    bad_node = rclpy.create_node('soak_malformed', context=bad_ctx)
+    bad_qos = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1,
+                         reliability=ReliabilityPolicy.BEST_EFFORT)
+    bad_pubs = {w: tuple(bad_node.create_publisher(t, f'{w}/{name}', bad_qos) for t, name in (
+        (ros_io.TwistStamped, 'twist'), (ros_io.Float64, 'load'), (ros_io.Float64, 'camber')))
+        for w in WHEELS}
     twist = ros_io.TwistStamped()
     twist.twist.linear.x, twist.twist.linear.y, twist.twist.angular.y = 15.0, 0.3, 50.0
     valid_twist = serialize_message(twist)
@@ -223,14 +254,15 @@ def run(args: argparse.Namespace) -> dict:
                 futures.append((client.call_async(req), False, now))
                 res['invalid_sent'] += 1
             if now >= nxt['bad']:
-                nxt['bad'] += 1.0 if not args.no_malformed else math.inf
+                nxt['bad'] += 1.0 / args.malformed_hz if not args.no_malformed else math.inf
                 topic, data = _malformed(rng, valid_twist)
                 w = rng.choice(WHEELS)
-                pubs[w][('twist', 'load', 'camber').index(topic)].publish(data)
+                bad_pubs[w][('twist', 'load', 'camber').index(topic)].publish(data)
                 res['malformed_sent'] += 1
             if now >= nxt['rss']:
                 nxt['rss'] += 5.0
-                res['rss'].append((now - t0, _rss_mb(child.pid)))
+                res['rss'].append((now - t0, _rss_mb(child.pid), res['malformed_sent'],
+                                   rejected[-1][1] if rejected else 0))
             if now >= nxt['stale']:
                 nxt['stale'] += 10.0
                 stale_until = now + 3.0 * TIMEOUT_S
@@ -265,7 +297,10 @@ def run(args: argparse.Namespace) -> dict:
         res['unreadable_logged'] = 'unreadable' in err_text
         res['stderr_tail'] = err_text[-2000:]
         node.destroy_node()
+        bad_node.destroy_node()
+        rclpy.try_shutdown(context=bad_ctx)
         rclpy.try_shutdown()
+    res['rejected'] = [(t - t0, k) for t, k in rejected]
     n = min(len(arrivals['rr']), len(rr_fz))
     rr = np.column_stack([np.frombuffer(arrivals['rr'], dtype=float)[:n],
                           np.frombuffer(rr_fz, dtype=float)[:n]])
@@ -297,13 +332,37 @@ def _summarise(res: dict, arrivals: dict, rr_fz: np.ndarray, swap_times: list, t
         after = fz[(fz[:, 0] > end + 0.5) & (fz[:, 0] < end + 2.0), 1]
         if during.size and after.size and np.all(during == 0.0) and np.any(after > 0.0):
             res['stale_ok'] += 1
-    rss = [(t, m) for t, m in res['rss'] if t >= args.warmup]
+    _summarise_rejected(res, args)
+    duration = args.seconds if args.seconds is not None else 60.0 * args.minutes
+    t_from = max(args.warmup, min(args.rss_from, args.warmup + duration / 2.0))
+    rss = [(t, m) for t, m, *_ in res['rss'] if t >= t_from]
     if len(rss) >= 2:
         t, m = np.array(rss).T
         slope = float(np.polyfit(t, m, 1)[0]) * 60.0 if len(rss) > 2 else (
             (m[-1] - m[0]) / (t[-1] - t[0]) * 60.0)
-        res['rss_mb'] = {'first': float(m[0]), 'last': float(m[-1]), 'max': float(m.max()),
-                         'growth': float(m[-1] - m[0]), 'slope_mb_per_min': slope}
+        res['rss_mb'] = {'from_s': float(t[0]), 'first': float(m[0]), 'last': float(m[-1]),
+                         'max': float(m.max()), 'growth': float(m[-1] - m[0]),
+                         'slope_mb_per_min': slope}
+
+
+def _summarise_rejected(res: dict, args: argparse.Namespace) -> None:
+    """Rejected inputs (the node's /diagnostics count) per half and per 30 s window.
+
+    Every malformed payload must reach the node and be rejected: the count must rise in
+    every window, to the end (a sender that stops delivering shows as a flat tail).
+    """
+    rej = [(t, k) for t, k in res['rejected'] if t >= args.warmup]
+    if len(rej) < 2:
+        return
+    t, k = np.array(rej, dtype=float).T
+    mid = (t[0] + t[-1]) / 2.0
+    k_mid = float(np.interp(mid, t, k))
+    edges = np.arange(t[0], t[-1] - 29.999, 30.0)
+    win = [float(np.interp(e + 30.0, t, k) - np.interp(e, t, k)) for e in edges]
+    res['rejected_counts'] = {
+        'total': int(k[-1]), 'first_half': int(k_mid - k[0]), 'second_half': int(k[-1] - k_mid),
+        'min_per_30s': min(win) if win else math.nan,
+        'expected_per_30s': 0.0 if args.no_malformed else 30.0 * args.malformed_hz}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -323,14 +382,22 @@ def main(argv: list[str] | None = None) -> int:
         s = res['swap_stall_ms']
         print(f"live tir_file/transient_model swaps: {s['n']}, longest arrival gap within 1 s "
               f"after one: median {s['median']:.2f} ms, max {s['max']:.2f} ms")
-    for t, m in res['rss']:
-        print(f'  t={t:7.1f} s  RSS {m:8.2f} MB')
+    every = max(1, len(res['rss']) // 60)   # at most ~60 lines
+    for k, (t, m, sent, rej) in enumerate(res['rss']):
+        if k % every == 0 or k == len(res['rss']) - 1:
+            print(f'  t={t:7.1f} s  RSS {m:8.2f} MB  malformed sent {sent:6d}  rejected {rej:6d}')
     if 'rss_mb' in res:
         r = res['rss_mb']
-        print(f"RSS {r['first']:.2f} -> {r['last']:.2f} MB (growth {r['growth']:+.2f} MB, "
+        print(f"RSS from t={r['from_s']:.0f} s: {r['first']:.2f} -> {r['last']:.2f} MB "
+              f"(growth {r['growth']:+.2f} MB, "
               f"slope {r['slope_mb_per_min']:+.4f} MB/min = "
               f"{r['slope_mb_per_min'] * 30:+.2f} MB/30 min; target "
               f"{TARGETS['rss_growth_mb_per_30min']} MB/30 min)")
+    if 'rejected_counts' in res:
+        r = res['rejected_counts']
+        print(f"rejected inputs (node): {r['total']} in all, {r['first_half']} in the first half "
+              f"and {r['second_half']} in the second half of the measurement, at least "
+              f"{r['min_per_30s']:.0f} in every 30 s window ({r['expected_per_30s']:.0f} sent)")
     print(f"crash: {res['crash'] or 'none'}; exit code {res['exit_code']}; traceback in "
           f"stderr: {res['traceback']}")
     if args.json:

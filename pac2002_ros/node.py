@@ -43,7 +43,7 @@ from pac2002_ros import diagnostics, ros_io, ros_params, ros_wire
 from pac2002_ros.errors import Pac2002Error
 from pac2002_ros.liveness import LIFTED, LIVE, MISSING, STALE, Change, Liveness, Throttle
 from pac2002_ros.model.hub import hub_kinematics_one, road_wrench_one
-from pac2002_ros.rebuild import Builder
+from pac2002_ros.rebuild import Builder, freeze_heap
 from pac2002_ros.ros_io import (
     INPUT_QOS,
     OUTPUT_QOS,
@@ -933,6 +933,7 @@ def main(args: Sequence[str] | None = None) -> int:
         node = TireNode()
         executor = make_executor(opts.executor)
         executor.add_node(node)
+        freeze_heap()   # no full GC pass over the start-up heap while stepping (rebuild.py)
         signals.phase = 'spin'
         spin(executor, stop=signals.stop)
     except (KeyboardInterrupt, ExternalShutdownException):

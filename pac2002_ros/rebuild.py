@@ -12,6 +12,14 @@ to a waiting thread only after ``sys.getswitchinterval()``, 5 ms by default), so
 thread waits at most about ``switch_interval_s`` for the GIL between two bytecodes of the
 build; it is restored when the build ends. ``pause_gc`` also pauses the cyclic garbage
 collector during a build (off by default: a stream of builds would leave it off for long).
+
+The cyclic collector is the other stall: a build allocates hundreds of thousands of objects
+(ASTs of the specialised kernels), so it triggers collections, and a full (generation 2)
+collection traverses every object of the process (numpy, numba, rclpy, the model: ~10^5
+objects) in one C call holding the GIL, 40-100 ms here, i.e. 40-100 periods at 1 kHz.
+:func:`freeze_heap`, called once when the node has started, moves everything alive then into
+the collector's permanent generation (``gc.freeze``): later collections, on any thread, see
+only the objects created since, and take microseconds.
 """
 
 from collections.abc import Callable
@@ -20,7 +28,26 @@ import sys
 import threading
 from typing import Any, NamedTuple
 
-__all__ = ['Builder', 'Done']
+__all__ = ['Builder', 'Done', 'freeze_heap']
+
+
+def freeze_heap() -> int:
+    """Collect once, then exclude every object alive now from later cyclic collections.
+
+    For a long-running process after its start (imports done, first model built): a full
+    collection then no longer traverses the ~10^5 start-up objects, so no collection stalls
+    the stepping thread (module docstring).  Frozen objects are still freed by reference
+    counting; only reference cycles among them stay (e.g. the first model, once replaced:
+    once, bounded).  Costs one full collection now (tens of milliseconds).
+
+    Returns
+    -------
+    int
+        The number of objects frozen (``gc.get_freeze_count()``).
+    """
+    gc.collect()
+    gc.freeze()
+    return gc.get_freeze_count()
 
 
 class Done(NamedTuple):

@@ -34,11 +34,18 @@ def test_soak_60s(ros_context, tmp_path):
         res['valid_sent'] + res['invalid_sent'])
     assert res['valid_sent'] >= 100
     assert res['swaps'] >= 1
-    # malformed payloads rejected (logged), the node published on; stale and recovered
+    # malformed payloads reach the node to the end (the sender never stops delivering) and
+    # are rejected (logged, counted); the node published on; stale and recovered
     assert res['malformed_sent'] >= 50
     assert res['unreadable_logged']
+    rej = res['rejected_counts']
+    half = res['malformed_sent'] / 2.0
+    assert rej['first_half'] >= 0.5 * half, rej      # best effort: a few may be dropped
+    assert rej['second_half'] >= 0.5 * half, rej
+    assert rej['min_per_30s'] >= 0.5 * rej['expected_per_30s'], rej
+    assert rej['total'] <= res['malformed_sent'], rej   # the valid feed is never rejected
     assert res['stale_cycles'] >= 4
     assert res['stale_ok'] == res['stale_cycles']
     # no leak: RSS flat once warm (the first samples include lazy imports and caches)
-    late = [m for t, m in res['rss'] if t >= 20.0]
+    late = [m for t, m, *_ in res['rss'] if t >= 20.0]
     assert max(late) - late[0] <= 3.0, res['rss']
