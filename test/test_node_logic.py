@@ -10,7 +10,7 @@ from hypothesis import strategies as st
 import pytest
 
 from pac2002_ros.liveness import LIFTED, LIVE, MISSING, STALE, Liveness, Throttle
-from pac2002_ros.rebuild import Builder
+from pac2002_ros.rebuild import Builder, freeze_heap
 from pac2002_ros.stepping import STEP_COUNTERS, StepClock
 
 H = 1_000_000     # 1 kHz [ns]
@@ -257,3 +257,25 @@ def test_builder_restores_switch_interval_and_collector():
         b.close(5.0)
     b.submit(1, lambda: 1)   # closed: ignored
     assert not b.busy
+
+
+def test_freeze_heap_takes_the_start_up_heap_out_of_full_collections():
+    """After freeze_heap, a full collection no longer traverses the objects alive before."""
+    keep = [[i] for i in range(200_000)]   # a start-up heap: many long-lived containers
+
+    def full_gc_s() -> float:
+        best = float('inf')
+        for _ in range(3):
+            t = time.perf_counter()
+            gc.collect()
+            best = min(best, time.perf_counter() - t)
+        return best
+    before = full_gc_s()
+    try:
+        n = freeze_heap()
+        assert n == gc.get_freeze_count() >= len(keep)
+        after = full_gc_s()
+        assert after < before / 5.0, (before, after)   # same run: a ratio, not a duration
+    finally:
+        gc.unfreeze()
+    del keep
