@@ -68,6 +68,9 @@ def _parser() -> argparse.ArgumentParser:
                    help='RSS slope and growth from this time on [s] (at most half the run): '
                    'the first minute holds one-off growth (first build of every tire and model '
                    'the soak swaps in, lazy imports)')
+    p.add_argument('--starve', type=float, default=None, metavar='FRACTION',
+                   help='let the node run only this fraction of the time (SIGSTOP/SIGCONT, '
+                   '10 cycles/s): an oversubscribed CPU without loading the machine')
     p.add_argument('--seed', type=int, default=1)
     p.add_argument('--json', default=None, help='write the results here')
     return p
@@ -221,6 +224,9 @@ def run(args: argparse.Namespace) -> dict:
         nxt = dict(feed=t0, valid=t0 + 0.5, invalid=t0 + 2.0, bad=t0 + 1.0, rss=t0,
                    stale=t0 + args.warmup + 10.0)
         stale_until = -1.0
+        if args.starve is not None:
+            nxt['starve'] = t0
+            stopped = False
         while time.monotonic() < t_end:
             now = time.monotonic()
             if child.poll() is not None:
@@ -268,6 +274,10 @@ def run(args: argparse.Namespace) -> dict:
                 stale_until = now + 3.0 * TIMEOUT_S
                 res['stale_cycles'] += 1
                 res.setdefault('stale_windows', []).append((now, stale_until))
+            if args.starve is not None and now >= nxt['starve']:
+                stopped = not stopped
+                child.send_signal(signal.SIGSTOP if stopped else signal.SIGCONT)
+                nxt['starve'] = now + 0.1 * ((1.0 - args.starve) if stopped else args.starve)
             spin_for(max(0.0, min(nxt.values()) - time.monotonic()))
         spin_for(1.0)   # the last answers and wrenches
     except Exception as err:
@@ -282,6 +292,8 @@ def run(args: argparse.Namespace) -> dict:
                 res['valid_ok'] += 1
             elif not valid and not ok:
                 res['invalid_rejected'] += 1
+        if args.starve is not None and child.poll() is None:
+            child.send_signal(signal.SIGCONT)
         alive = child.poll() is None
         if alive:
             child.send_signal(signal.SIGINT)
