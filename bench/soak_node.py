@@ -39,6 +39,7 @@ import random
 import signal
 import subprocess
 import sys
+import tempfile
 import time
 
 import numpy as np
@@ -147,7 +148,11 @@ def run(args: argparse.Namespace) -> dict:
            '--ros-args', '--log-level', 'warn',
            '-p', f'wheels:=[{",".join(WHEELS)}]', '-p', f'rate_hz:={args.rate_hz}',
            '-p', f'transient_model:={args.model}', '-p', f'input_timeout:={TIMEOUT_S}']
-    child = subprocess.Popen(cmd, env=env, cwd=ROOT, stderr=subprocess.PIPE, text=True)
+    # the child's log goes to a file, never to a pipe read only at the end: a full pipe
+    # (64 KiB of warnings, ~400 s of one malformed payload a second) blocks the node's
+    # executor thread inside a log call, and its event queue then grows (issue 12 soak)
+    log = tempfile.TemporaryFile(mode='w+')
+    child = subprocess.Popen(cmd, env=env, cwd=ROOT, stderr=log, text=True)
     os.environ['ROS_DOMAIN_ID'] = env['ROS_DOMAIN_ID']
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     rclpy.init()
@@ -298,10 +303,14 @@ def run(args: argparse.Namespace) -> dict:
         if alive:
             child.send_signal(signal.SIGINT)
         try:
-            _, err_text = child.communicate(timeout=30)
+            child.wait(timeout=30)
         except subprocess.TimeoutExpired:
             child.kill()
-            _, err_text = child.communicate()
+            child.wait()
+        log.seek(0)
+        err_text = log.read()
+        log.close()
+        res['stderr_lines'] = err_text.count('\n')
         if not alive and res['crash'] is None:
             res['crash'] = f'exit code {child.returncode}'
         res['exit_code'] = child.returncode
@@ -411,7 +420,7 @@ def main(argv: list[str] | None = None) -> int:
               f"and {r['second_half']} in the second half of the measurement, at least "
               f"{r['min_per_30s']:.0f} in every 30 s window ({r['expected_per_30s']:.0f} sent)")
     print(f"crash: {res['crash'] or 'none'}; exit code {res['exit_code']}; traceback in "
-          f"stderr: {res['traceback']}")
+          f"stderr: {res['traceback']}; node log {res.get('stderr_lines', 0)} lines")
     if args.json:
         Path(args.json).write_text(json.dumps(res, indent=1, default=float))
     return 1 if res['crash'] or res['traceback'] else 0
