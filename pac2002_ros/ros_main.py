@@ -20,6 +20,7 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.signals import SignalHandlerOptions
 
 from pac2002_ros.errors import Pac2002Error
+from pac2002_ros.rebuild import freeze_heap
 
 EXECUTORS = ('events', 'single')
 SPIN_BATCH = 1000            # spin_once calls between two Context.ok() checks (spin)
@@ -143,6 +144,7 @@ def run(node_class: Callable[[], Any], args: Sequence[str] | None = None) -> int
         node = node_class()
         executor = make_executor(opts.executor)
         executor.add_node(node)
+        freeze_heap()   # no full GC pass over the start-up heap while stepping (rebuild.py)
         signals.phase = 'spin'
         spin(executor, stop=signals.stop)
     except (KeyboardInterrupt, ExternalShutdownException):
