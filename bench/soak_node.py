@@ -48,6 +48,7 @@ ROOT = Path(__file__).resolve().parents[1]
 WHEELS = ('fl', 'fr', 'rl', 'rr')
 TIRES = [str(ROOT / 'test' / 'data' / 'tir' / n) for n in (
     'MagicFormula52_Parameters.tir', 'HMMWV_Pac02Tire.tir', 'pac2002_235_60R16.tir')]
+SWAP_MODELS = ('contact_mass', 'stretched_string')
 TIMEOUT_S = 0.5
 TARGETS = {'rss_growth_mb_per_30min': 2.0, 'rate': 0.995}
 
@@ -62,6 +63,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument('--model', default='contact_mass')
     p.add_argument('--executor', default='events', choices=('events', 'single'))
     p.add_argument('--no-swaps', action='store_true', help='no tir_file/transient_model swaps')
+    p.add_argument('--no-warm', action='store_true',
+                   help='no warm-up build of every tire x model before the measured window')
     p.add_argument('--no-malformed', action='store_true', help='no malformed payloads')
     p.add_argument('--malformed-hz', type=float, default=1.0,
                    help='malformed payloads per second (default 1)')
@@ -98,7 +101,7 @@ def _valid_change(rng: random.Random, swaps: bool) -> dict:
     if swaps and r < 0.06:
         return {'tir_file': rng.choice(TIRES)}
     if swaps and r < 0.09:
-        return {'transient_model': rng.choice(['contact_mass', 'stretched_string'])}
+        return {'transient_model': rng.choice(SWAP_MODELS)}
     if r < 0.4:
         return {rng.choice(['scaling.LMUY', 'scaling.LMUX', 'scaling.LKY']):
                 round(rng.uniform(0.5, 1.5), 3)}
@@ -210,6 +213,32 @@ def run(args: argparse.Namespace) -> dict:
         while time.monotonic() < end:
             ex.spin_once(timeout_sec=max(0.0, min(0.005, end - time.monotonic())))
 
+    def feed_for(s: float) -> None:
+        end = time.monotonic() + s
+        while time.monotonic() < end:
+            for w in WHEELS:
+                pubs[w][0].publish(valid_twist)
+                pubs[w][1].publish(ros_io.Float64(data=3500.0))
+            spin_for(0.01)
+
+    def warm_swaps() -> None:
+        """Build every tire x model of the swaps once, before the measured window.
+
+        Each first build loads that model's compiled step and law kernels (a bounded,
+        one-off growth of the RSS, ~1-3 MB per kernel module); the soak measures what
+        comes after.
+        """
+        for tire in TIRES:
+            for model in SWAP_MODELS:
+                req = SetParameters.Request()
+                req.parameters = [Parameter(k, value=v).to_parameter_msg()
+                                  for k, v in (('tir_file', tire), ('transient_model', model))]
+                fut = client.call_async(req)
+                end = time.monotonic() + 60.0
+                while not fut.done() and time.monotonic() < end:
+                    feed_for(0.05)
+                feed_for(1.5)        # the build runs off the executor thread, then swaps
+
     t0 = time.monotonic()
     try:
         t_start = time.monotonic()
@@ -223,6 +252,8 @@ def run(args: argparse.Namespace) -> dict:
                     p.publish(valid_twist if p is pubs[w][0] else ros_io.Float64(data=3500.0))
             spin_for(0.05)
         assert client.wait_for_service(timeout_sec=30.0)
+        if not args.no_swaps and not args.no_warm:
+            warm_swaps()
         t0 = time.monotonic()
         t_end = t0 + args.warmup + duration
         period = 1.0 / args.feed_hz

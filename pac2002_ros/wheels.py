@@ -30,6 +30,7 @@ computed here that is not a call to them, except the moment transfer of :func:`t
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+import logging
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -37,6 +38,7 @@ import numpy as np
 from pac2002_ros.model.hub import hub_kinematics_one, road_wrench_one
 from pac2002_ros.wheel_inputs import WheelInputs
 
+_LOG = logging.getLogger('pac2002_ros.wheels')
 __all__ = ['BAD_POSE', 'Rejection', 'TireWheels', 'WheelSetup', 'build_model',
            'to_wheel_center']
 
@@ -109,6 +111,8 @@ def build_model(name: str, params: Sequence[Any], mirror: Sequence[bool], *,
     """
     if factory is None:
         from pac2002_ros.model.transient import make_model as factory
+
+        _prefetch(name, list(params), turn_slip, preset)
     model = factory(name, list(params), n_wheels=len(params), turn_slip=turn_slip,
                     preset=preset)
     if any(mirror):   # spec §1.5: the side differs from the tire's TYRESIDE
@@ -116,6 +120,28 @@ def build_model(name: str, params: Sequence[Any], mirror: Sequence[bool], *,
 
         model = MirroredModel(model, mirror)
     return model
+
+
+def _prefetch(name: str, params: list, turn_slip: bool, preset: str) -> None:
+    """Compile the model's kernels that are not on disk yet, in a child process.
+
+    numba holds the GIL while it compiles, which would stall the caller's other threads
+    (the node's executor, during a live tir_file change); a disk-cache load does not.  Any
+    failure here leaves the compilation to the model build itself.
+    """
+    from pac2002_ros.errors import Pac2002Error
+    from pac2002_ros.model import kernels
+    from pac2002_ros.model.transient import MODELS
+
+    if name not in MODELS or not kernels.available():
+        return
+    try:
+        kernels.prefetch(kernels.transient_specs(params, turn_slip, preset, model=name))
+    except Pac2002Error:
+        return                  # invalid settings: the model build reports them
+    except Exception as err:    # e.g. the child failed: the build compiles in-process
+        _LOG.warning(f'kernel prefetch failed ({type(err).__name__}: {err}); compiling '
+                     'in this process')
 
 
 def to_wheel_center(Fx: float, Fy: float, Mx: float, My: float, Rl: float

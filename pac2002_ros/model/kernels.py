@@ -508,7 +508,8 @@ def prefetch(specs, timeout_s: float = 600.0) -> None:
     """
     if not available():
         return
-    paths = [str(_write(s)) for s in specs if s not in _LOADED]
+    paths = [str(path) for path, s in ((_write(s), s) for s in specs if s not in _LOADED)
+             if not compiled_on_disk(path, _eager_names(s))]
     if paths:
         import subprocess
 
@@ -516,6 +517,24 @@ def prefetch(specs, timeout_s: float = 600.0) -> None:
                 'sys.exit(_main(sys.argv[1:]))')
         subprocess.run([sys.executable, '-c', code, *paths],
                        check=True, timeout=timeout_s, stdout=subprocess.DEVNULL)
+
+
+def _eager_names(spec) -> tuple[str, ...]:
+    """Functions :func:`load` compiles for ``spec`` (the ``EAGER`` names of its module)."""
+    names = getattr(spec, 'eager', None)
+    if names is not None:
+        return names
+    return ('kernel',) if spec.pick is not None else ('kernel', 'batch')
+
+
+def compiled_on_disk(path: Path, names: tuple[str, ...]) -> bool:
+    """Whether numba's disk cache holds machine code for functions ``names`` of module ``path``.
+
+    (numba writes ``__pycache__/<module>.<function>-<line>.pyXY.nbi`` index files.)
+    """
+    cache = path.parent / '__pycache__'
+    tag = f'py{sys.version_info.major}{sys.version_info.minor}'
+    return all(any(cache.glob(f'{path.stem}.{n}-*.{tag}.nbi')) for n in names)
 
 
 def ready(specs) -> bool:
@@ -532,8 +551,8 @@ def transient_specs(params_list, turn_slip: bool, preset: str = 'mfeval',
                     model: str | None = None) -> list:
     """Return the kernels a transient model of these wheels loads (its law per wheel).
 
-    With ``model`` (a name of ``transient.MODELS``) also the compiled step of the wheels
-    (``transient/compiled.py``) when they share one.
+    With ``model`` (a name of ``transient.MODELS``) and wheels of one mode and structure:
+    the compiled step of the wheels alone (``transient/compiled.py``; it holds the law).
     """
     from pac2002_ros.model.steady_state import _FORCE_IDX
 
@@ -546,11 +565,11 @@ def transient_specs(params_list, turn_slip: bool, preset: str = 'mfeval',
         if M.turn_slip:
             out.append(solve_spec(P, M, True, True, _FORCE_IDX))
         modes.add((M, structure(P)))
-    if model is not None and len(modes) == 1:
+    if model is not None and len(modes) == 1:   # the compiled step needs no law kernels
         from pac2002_ros.model.transient.compiled import StepSpec
 
         M, struct = modes.pop()
-        out.append(StepSpec(model, M, struct))
+        return [StepSpec(model, M, struct)]
     return list(dict.fromkeys(out))
 
 

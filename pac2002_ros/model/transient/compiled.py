@@ -60,6 +60,7 @@ class StepSpec:
     model: str           # the model's name (transient.MODELS)
     mode: Mode
     structure: tuple     # kernels.structure of the wheels' parameters
+    eager = ('step',)    # what kernels.load compiles (the module's EAGER)
 
     def source(self) -> str:
         """Return the generated module (kernels.load writes, imports and compiles it)."""

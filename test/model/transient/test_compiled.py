@@ -162,3 +162,25 @@ def test_step_functions_outside_the_subset_fail_loudly(model_backend, monkeypatc
     monkeypatch.setattr(steady.SteadyState, 'update', staticmethod(calls_print))
     with pytest.raises(specialize.SpecializeError, match=r"call of 'sorted'"):
         compiled.generate(spec)
+
+
+@needs_numba
+@pytest.mark.backend('compiled')
+def test_node_builds_compile_in_a_child_process(model_backend, tmp_path, monkeypatch):
+    """wheels.build_model (the node's off-thread build) compiles a new step module in a
+    child (numba holds the GIL while compiling); this process only loads it from disk."""
+    from pac2002_ros.wheels import build_model
+
+    monkeypatch.setenv(kernels.ENV_CACHE, str(tmp_path))
+    P = dataclasses.replace(_params(TIRES[0]), Q_V1=2.5e-3)      # a structure of its own
+    [spec] = kernels.transient_specs([P], True, 'pac2002', model='steady_state')
+    assert isinstance(spec, compiled.StepSpec) and spec not in kernels._LOADED
+    model = build_model('steady_state', [P, P], [False, False], turn_slip=True,
+                        preset='pac2002')
+    assert model.compiled
+    path = kernels._write(spec)
+    assert path.parent == tmp_path
+    assert kernels.compiled_on_disk(path, spec.eager)
+    step = kernels.load(spec).step
+    assert sum(step.stats.cache_hits.values()) >= 1          # loaded, not compiled here
+    assert not step.stats.cache_misses
