@@ -174,7 +174,8 @@ def test_node_builds_compile_in_a_child_process(model_backend, tmp_path, monkeyp
     monkeypatch.setenv(kernels.ENV_CACHE, str(tmp_path))
     P = dataclasses.replace(_params(TIRES[0]), Q_V1=2.5e-3)      # a structure of its own
     [spec] = kernels.transient_specs([P], True, 'pac2002', model='steady_state')
-    assert isinstance(spec, compiled.StepSpec) and spec not in kernels._LOADED
+    assert isinstance(spec, compiled.StepSpec)
+    assert spec not in kernels._LOADED
     model = build_model('steady_state', [P, P], [False, False], turn_slip=True,
                         preset='pac2002')
     assert model.compiled
