@@ -2,10 +2,12 @@
 
 Every model with and without turn slip, at a realistic operating point (four wheels at
 different speeds and slips), after a warm-up; also the steady-state law alone per wheel
-(``forces_solver``, the path the models use) and the model's own bookkeeping (a frozen law).
-Times are printed in scalar Magic Formula blocks, ``y = D·sin(C·atan(B·x − E·(B·x −
-atan(B·x))))`` on Python floats, timed in the same run (issue 9 target: contact mass + turn
-slip, 4 wheels <= 60 blocks), for the ``python`` and the ``compiled`` (numba) backend.
+(``forces_solver``) and the model's own bookkeeping (a frozen law, on the Python path).
+``rows`` is ``step_rows`` (the node's path), ``step()`` adds the TireForces arrays.
+Times are printed in scalar Magic Formula blocks (the unit: the least disturbed of three
+timings before the run, so a noisy moment can only raise the counts; printed again after),
+``y = D·sin(C·atan(B·x − E·(B·x − atan(B·x))))`` on Python floats, timed in the same run
+(issue 9 target: contact mass + turn slip, 4 wheels <= 60 blocks), for the ``python`` and the ``compiled`` (numba) backend.
 The machine may be shared: compare ratios, not microseconds.  Not collected by pytest.
 Run: ``python bench/bench_transient.py [--tir FILE] [--steps N]``.
 """
@@ -44,16 +46,21 @@ def wheel_inputs(params) -> WheelState:
 BLOCK = 20   # steps timed together (the clock call would be ~2 % of a compiled step)
 
 
-def median_step_us(model, wheel: WheelState, steps: int) -> float:
-    """Median over blocks of BLOCK consecutive steps: wall time of one ``model.step`` [us]."""
+def median_step_us(model, wheel: WheelState, steps: int, rows: bool = False) -> float:
+    """Median over blocks of BLOCK consecutive steps: wall time of one step [us].
+
+    ``rows``: ``model.step_rows`` (the node's path: per-wheel rows), else ``model.step``
+    (TireForces of arrays: the rows plus ~3 us of array assembly).
+    """
+    fn = model.step_rows if rows else model.step
     for _ in range(200):
-        model.step(1e-3, wheel)
+        fn(1e-3, wheel)
     n = max(steps // BLOCK, 5)
     times = np.empty(n)
     for i in range(n):
         t0 = time.perf_counter()
         for _ in range(BLOCK):
-            model.step(1e-3, wheel)
+            fn(1e-3, wheel)
         times[i] = (time.perf_counter() - t0) / BLOCK
     return float(np.median(times)) * 1e6
 
@@ -78,7 +85,8 @@ def main() -> None:
     params = read_tir(args.tir)
     wheel = wheel_inputs(params)
     backends = ['python', 'compiled'] if kernels._numba() is not None else ['python']
-    blk = scalar_block_s()
+    units = [scalar_block_s() for _ in range(3)]
+    blk = min(units)
     print(f'tyre: {args.tir}; 4 wheels; {args.steps} steps, median over blocks of {BLOCK}; '
           f'scalar MF block '
           f'{blk * 1e9:.0f} ns (the unit below; a shared machine adds noise)')
@@ -95,19 +103,23 @@ def main() -> None:
         law = (time.perf_counter() - t0) / args.steps
         print(f'[{name}] steady-state law per wheel (forces_solver, turn slip): '
               f'{law * 1e6:6.1f} us = {law / blk:5.1f} blocks')
-        print(f'[{name}] {"model":18s} {"turn slip":>9s} {"step [us]":>10s} {"blocks":>7s} '
-              f'{"own [us]":>9s}')
+        print(f'[{name}] {"model":18s} {"turn slip":>9s} {"rows [us]":>10s} {"blocks":>7s} '
+              f'{"step() [us]":>11s} {"own [us]":>9s}')
         for mname in MODELS:
             for ts in (False, True):
-                full = median_step_us(make_model(mname, params, 4, turn_slip=ts), wheel,
-                                      args.steps)
+                model = make_model(mname, params, 4, turn_slip=ts)
+                rows = median_step_us(model, wheel, args.steps, rows=True)
+                full = median_step_us(model, wheel, args.steps)
                 own = median_step_us(make_model(mname, params, 4, turn_slip=ts,
-                                                law=_FrozenLaw(row)), wheel, args.steps)
+                                                law=_FrozenLaw(row)), wheel, args.steps,
+                                     rows=True)
                 note = (f'  (target <= {TARGET_CM_TS_BLOCKS:g} blocks)'
                         if mname == 'contact_mass' and ts else '')
-                print(f'[{name}] {mname:18s} {"on" if ts else "off":>9s} {full:10.1f} '
-                      f'{full * 1e-6 / blk:7.1f} {own:9.1f}{note}')
+                print(f'[{name}] {mname:18s} {"on" if ts else "off":>9s} {rows:10.1f} '
+                      f'{rows * 1e-6 / blk:7.1f} {full:11.1f} {own:9.1f}{note}')
     kernels.set_enabled(None)
+    units += [scalar_block_s() for _ in range(3)]
+    print(f'unit after the run: {min(units[3:]) * 1e9:.0f} ns (before {min(units[:3]) * 1e9:.0f})')
 
 
 if __name__ == '__main__':
