@@ -7,7 +7,8 @@ different speeds and slips), after a warm-up; also the steady-state law alone pe
 Times are printed in scalar Magic Formula blocks (the unit: the least disturbed of three
 timings before the run, so a noisy moment can only raise the counts; printed again after),
 ``y = D·sin(C·atan(B·x − E·(B·x − atan(B·x))))`` on Python floats, timed in the same run
-(issue 9 target: contact mass + turn slip, 4 wheels <= 60 blocks), for the ``python`` and the ``compiled`` (numba) backend.
+(issue 9 target: contact mass + turn slip, 4 wheels <= 60 blocks), for the ``python`` and
+the ``compiled`` (numba) backend.
 The machine may be shared: compare ratios, not microseconds.  Not collected by pytest.
 Run: ``python bench/bench_transient.py [--tir FILE] [--steps N]``.
 """
