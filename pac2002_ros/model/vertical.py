@@ -217,7 +217,7 @@ class VerticalModel:
         xp = _xp(Fz, rho)
         Fz = xp.where(rho > 0.0, Fz, 0.0)                               # no contact, no load
         Fz = xp.fmax(Fz, 0.0)                                           # the road only pushes
-        if np.ndim(Fz) == 0:
+        if type(Fz) in _SCALARS or np.ndim(Fz) == 0:
             return float(Fz) if math.isfinite(Fz) else 0.0
         return np.where(np.isfinite(Fz), Fz, 0.0)
 
@@ -257,6 +257,15 @@ def _curve(table, name: str, P) -> MonotoneCubic:
         raise ModelInputError(f'{src}: [{name}]: {err}') from None
 
 
+_SCALARS = (float, int)
+
+
 def _xp(*values):
-    """Return the math backend for ``values``: PY if all are scalars, else NP."""
-    return backend.PY if all(np.ndim(v) == 0 for v in values) else backend.NP
+    """Return the math backend for ``values``: PY if all are scalars, else NP.
+
+    Plain floats are recognised without ``np.ndim`` (~1 µs each: the node's per-step path).
+    """
+    for v in values:
+        if type(v) not in _SCALARS and np.ndim(v) != 0:
+            return backend.NP
+    return backend.PY
