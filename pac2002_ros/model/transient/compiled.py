@@ -46,7 +46,7 @@ from pac2002_ros.model.steady_state import _FORCE_IDX, Forces
 from pac2002_ros.model.transient import base
 
 _PKG = 'pac2002_ros.model.transient'
-HOOK_KERNELS = {'radius': ('common.rolling_radius',), 'slips': ('kinematics.wheel_slips',)}
+HOOK_KERNELS = {'radius': 'common.rolling_radius', 'slips': 'kinematics.wheel_slips'}
 LAW_HOOKS = ('law', 'law_old')
 DROPPED = ('update', *LAW_HOOKS, *HOOK_KERNELS, 'M')   # step-function arguments bound here
 _BUILTINS = ('abs', 'min', 'max')
@@ -192,7 +192,7 @@ class _Collector:
             if name == 'update':
                 self.name_of(self.update)
             elif name in HOOK_KERNELS:
-                self.formula(HOOK_KERNELS[name][0])
+                self.formula(HOOK_KERNELS[name])
             elif name not in LAW_HOOKS:
                 raise specialize.SpecializeError(f'{where}: calls its argument {name!r}')
             return
@@ -236,7 +236,7 @@ class _Transform(ast.NodeTransformer):
                                 self._callee_args(target, args), [])
             if name in LAW_HOOKS:
                 return ast.Call(ast.Name('_h_law', ast.Load()), args, [])
-            qual = HOOK_KERNELS[name][0]
+            qual = HOOK_KERNELS[name]
             kname = self.col.formula(qual)
             return ast.Call(ast.Name(kname, ast.Load()),
                             args if self.kernel_p[qual] else args[1:], [])
@@ -246,8 +246,7 @@ class _Transform(ast.NodeTransformer):
         quals = self.col._quals
         if id(obj) in quals:
             qual = quals[id(obj)]
-            if args and isinstance(args[0], ast.Attribute) and ast.unparse(args[0]) in (
-                    'backend.PY',):
+            if args and ast.unparse(args[0]) == 'backend.PY':     # the plain-float backend
                 args = args[1:]
             if 'P' in _params(obj) and not self.kernel_p[qual]:
                 raise specialize.SpecializeError(f'{qual}: kernel without P')
