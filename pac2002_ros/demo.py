@@ -456,6 +456,7 @@ def main(args: Sequence[str] | None = None) -> int:
 
     from pac2002_ros.errors import Pac2002Error
     from pac2002_ros.node import TireNode, make_executor
+    from pac2002_ros.rebuild import freeze_heap
 
     rclpy.init(args=[])
     nodes: list[Any] = []
@@ -473,6 +474,7 @@ def main(args: Sequence[str] | None = None) -> int:
         executor = make_executor('events')
         for n in nodes:
             executor.add_node(n)
+        freeze_heap()   # as tire_node: no full GC pass over the start-up heap (rebuild.py)
         print(f'tire_demo: tire {tire.config.tir_path}, model {opts.model}, '
               f'{opts.rate_hz:g} Hz, ROS_DOMAIN_ID={os.environ["ROS_DOMAIN_ID"]}', flush=True)
         t_start = time.monotonic()

@@ -421,6 +421,9 @@ def main(args: Sequence[str] | None = None) -> int:
                   flush=True)
             tires = DdsTires(car, dt, opts.model, realtime=opts.realtime,
                              timeout_s=opts.timeout_s)
+            from pac2002_ros.rebuild import freeze_heap
+
+            freeze_heap()   # as tire_node: no full GC pass over the start-up heap
         else:
             print(f'vehicle_sim: {maneuver.name} with {car.name}, tires in process '
                   f'({opts.rate_hz:g} Hz)', flush=True)
