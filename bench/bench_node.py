@@ -71,6 +71,8 @@ def _parser() -> argparse.ArgumentParser:
                    help='measure a bare rclpy node with the same topics instead (the floor)')
     p.add_argument('--compare', action='store_true',
                    help='node, then baseline, in one run: print the issue-9 differences')
+    p.add_argument('--repeat', type=int, default=1,
+                   help='with --compare: this many node/baseline pairs, median difference')
     p.add_argument('--mu-every', type=float, default=0.0,
                    help='set W.mu of every wheel every this many seconds (0: never)')
     p.add_argument('--fresh-cache', action='store_true',
@@ -220,10 +222,13 @@ def main(argv: list[str] | None = None) -> int:
     if args.serve_baseline:
         return _serve_baseline(args.rate_hz)
     if args.compare:
-        node = _measure(args)
-        base = _measure(argparse.Namespace(**{**vars(args), 'baseline': True,
-                                              'profile': False, 'mu_every': 0.0}))
-        return _compare(node, base)
+        pairs = []
+        for _ in range(max(args.repeat, 1)):     # node and baseline alternate
+            node = _measure(args)
+            base = _measure(argparse.Namespace(**{**vars(args), 'baseline': True,
+                                                  'profile': False, 'mu_every': 0.0}))
+            pairs.append((node, base))
+        return _compare(pairs)
     return _measure(args)['code']
 
 
@@ -382,16 +387,25 @@ def _print_profile(path: str, cpu_pct: float, rate_hz: float) -> None:
           f'model per tick {1e6 * c["model"] / ticks:.1f} us')
 
 
-def _compare(node: dict, base: dict) -> int:
-    """Print the issue-9 targets as differences to the baseline measured in the same run."""
-    if node['code'] == 2 or base['code'] == 2:
+def _compare(pairs: list[tuple[dict, dict]]) -> int:
+    """Print the issue-9 targets as differences to the baseline measured in the same run.
+
+    With several (node, baseline) pairs (``--repeat``): the median of the paired differences
+    (the CPU difference of one pair moves by several % of a core on a shared VM) and the
+    worst rate.
+    """
+    if any(n['code'] == 2 or b['code'] == 2 for n, b in pairs):
         return 2
-    d_cpu = node['cpu'] - base['cpu']
-    d_lat = node['l99_ms'] - base['l99_ms']
-    ok = d_cpu <= 8.0 and node['frac'] >= TARGETS['rate'] and d_lat <= 1.0
+    d_cpus = [n['cpu'] - b['cpu'] for n, b in pairs]
+    d_lats = [n['l99_ms'] - b['l99_ms'] for n, b in pairs]
+    d_cpu, d_lat = float(np.median(d_cpus)), float(np.median(d_lats))
+    frac = min(n['frac'] for n, _ in pairs)
+    ok = d_cpu <= 8.0 and frac >= TARGETS['rate'] and d_lat <= 1.0
+    runs = (f' (median of {len(pairs)} pairs: '
+            + ', '.join(f'{d:+.1f}' for d in d_cpus) + ')') if len(pairs) > 1 else ''
     print('issue 9 (node vs baseline, same run; a shared machine adds noise):')
-    print(f'  CPU node - baseline  {d_cpu:7.1f} % of one core  (target <= 8 %)')
-    print(f'  rate                 {100 * node["frac"]:7.2f} %  (target >= 99.5 %)')
+    print(f'  CPU node - baseline  {d_cpu:7.1f} % of one core  (target <= 8 %){runs}')
+    print(f'  rate                 {100 * frac:7.2f} %  (target >= 99.5 %)')
     print(f'  latency p99 - base   {d_lat:7.3f} ms  (target <= 1 ms)')
     print('  issue 9 targets met' if ok else '  ISSUE 9 TARGET MISSED')
     return 0 if ok else 1
