@@ -73,6 +73,31 @@ def ros_context() -> Iterator['rclpy.Context']:
     ctx.try_shutdown()
 
 
+@pytest.fixture
+def run_bench(ros_context, tmp_path):
+    """Run ``bench/<script>`` with ``args`` on this test's domain; return (process, JSON).
+
+    The script's own rclpy context lives in its process; the test's context only reserves
+    the domain id.  ``--json`` is added; the JSON is None when the script wrote none.
+    """
+    import json
+    import subprocess
+    import sys
+
+    root = Path(__file__).resolve().parents[2]
+
+    def run(script: str, args: list[str], timeout_s: float):
+        out = tmp_path / f'{script}.json'
+        env = dict(os.environ, ROS_DOMAIN_ID=str(ros_context.get_domain_id()),
+                   ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+        proc = subprocess.run([sys.executable, str(root / 'bench' / script), *args,
+                               '--json', str(out)], env=env, cwd=root, capture_output=True,
+                              text=True, timeout=timeout_s)
+        print(proc.stdout)
+        return proc, (json.loads(out.read_text()) if out.exists() else None)
+    return run
+
+
 class Spinner:
     """A SingleThreadedExecutor on a daemon thread, spun in bounded slices."""
 

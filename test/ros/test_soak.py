@@ -1,29 +1,14 @@
 """The 60 s soak (bench/soak_node.py, issue 12): machine-independent contracts only."""
 
-import json
-import os
-from pathlib import Path
-import subprocess
-import sys
 
 import pytest
-
-ROOT = Path(__file__).resolve().parents[2]
 
 
 @pytest.mark.slow
 @pytest.mark.timeout(300)
-def test_soak_60s(ros_context, tmp_path):
-    out = tmp_path / 'soak.json'
-    env = dict(os.environ, ROS_DOMAIN_ID=str(ros_context.get_domain_id()),
-               ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
-    # the soak's own rclpy context lives in its process; this test's context only reserves
-    # the domain id
-    proc = subprocess.run([sys.executable, str(ROOT / 'bench' / 'soak_node.py'),
-                           '--seconds', '60', '--warmup', '5', '--json', str(out)],
-                          env=env, cwd=ROOT, capture_output=True, text=True, timeout=280)
-    print(proc.stdout)
-    res = json.loads(out.read_text())
+def test_soak_60s(run_bench):
+    proc, res = run_bench('soak_node.py', ['--seconds', '60', '--warmup', '5'], 280)
+    assert res is not None, proc.stdout + proc.stderr[-3000:]
     assert res['crash'] is None, (res['crash'], res['stderr_tail'])
     assert proc.returncode == 0, proc.stdout + proc.stderr[-3000:]
     assert res['exit_code'] == 0
