@@ -60,4 +60,10 @@ def test_realtime_mode_runs_and_stays_finite(ros_context):
         tires.close()
     assert r.steps == 1300
     assert all(np.all(np.isfinite(r.log[c])) for c in loop.COLUMNS)
-    assert r.log['fl_Fz'][-1] > 1000.0                  # the node's loads hold the car
+    # the node's loads hold the car: over the second half of the run (a single late sample
+    # may catch a wheel in a bounce, which free running on a loaded machine allows), the
+    # four wheels carry about the car's weight
+    half = slice(r.steps // 2, None)
+    total = sum(r.log[f'{w}_Fz'][half] for w in ('fl', 'fr', 'rl', 'rr'))
+    weight = car.mass * 9.81
+    assert 0.5 * weight < float(np.median(total)) < 1.5 * weight, np.median(total)
