@@ -74,11 +74,22 @@ def ros_context() -> Iterator['rclpy.Context']:
 
 
 @pytest.fixture
-def run_bench(ros_context, tmp_path):
+def child_env(ros_context) -> dict[str, str]:
+    """Environment of a child process on this test's domain (localhost only, repo importable)."""
+    root = str(Path(__file__).resolve().parents[2])
+    env = dict(os.environ, ROS_DOMAIN_ID=str(ros_context.get_domain_id()),
+               ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
+    env['PYTHONPATH'] = os.pathsep.join(p for p in (root, env.get('PYTHONPATH')) if p)
+    return env
+
+
+@pytest.fixture
+def run_bench(child_env, tmp_path):
     """Run ``bench/<script>`` with ``args`` on this test's domain; return (process, JSON).
 
     The script's own rclpy context lives in its process; the test's context only reserves
-    the domain id.  ``--json`` is added; the JSON is None when the script wrote none.
+    the domain id (``child_env``).  ``--json`` is added; the JSON is None when the script
+    wrote none.
     """
     import json
     import subprocess
@@ -88,10 +99,8 @@ def run_bench(ros_context, tmp_path):
 
     def run(script: str, args: list[str], timeout_s: float):
         out = tmp_path / f'{script}.json'
-        env = dict(os.environ, ROS_DOMAIN_ID=str(ros_context.get_domain_id()),
-                   ROS_AUTOMATIC_DISCOVERY_RANGE='LOCALHOST')
         proc = subprocess.run([sys.executable, str(root / 'bench' / script), *args,
-                               '--json', str(out)], env=env, cwd=root, capture_output=True,
+                               '--json', str(out)], env=child_env, cwd=root, capture_output=True,
                               text=True, timeout=timeout_s)
         print(proc.stdout)
         return proc, (json.loads(out.read_text()) if out.exists() else None)

@@ -1,7 +1,6 @@
 """Process faults of `python -m pac2002_ros.node` (issue 12, 13): signals at random moments of
 a fed step loop, hostile payloads from another process, SIGKILL and restart."""
 
-import os
 from pathlib import Path
 import random
 import signal
@@ -17,19 +16,11 @@ FEED = dict(Vx=15.0, Vy=0.3, omega=50.0, Fz=3500.0)
 BAD_STDERR = ('Traceback', 'FATAL', "Exception in '", 'terminate called')
 
 
-def env_for(domain_id: int) -> dict[str, str]:
-    env = dict(os.environ)
-    env['ROS_DOMAIN_ID'] = str(domain_id)
-    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    env['PYTHONPATH'] = os.pathsep.join(p for p in (str(ROOT), env.get('PYTHONPATH')) if p)
-    return env
-
-
-def start(ros_context, *extra) -> subprocess.Popen:
+def start(env, *extra) -> subprocess.Popen:
     cmd = [sys.executable, '-m', 'pac2002_ros.node', '--ros-args',
            '-p', f'wheels:=[{", ".join(WHEELS)}]', '-p', 'rate_hz:=1000',
            '-p', 'transient_model:=contact_mass', *extra]
-    return subprocess.Popen(cmd, env=env_for(ros_context.get_domain_id()), cwd=ROOT,
+    return subprocess.Popen(cmd, env=env, cwd=ROOT,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 
 
@@ -58,13 +49,13 @@ def stop(proc, sig=signal.SIGINT, timeout_s=20.0) -> str:
 
 @pytest.mark.slow
 @pytest.mark.timeout(400)
-def test_signals_at_random_moments_of_the_step_loop(ros_context, make_probe, wait_until):
+def test_signals_at_random_moments_of_the_step_loop(child_env, make_probe, wait_until):
     """No traceback on SIGINT/SIGTERM wherever the fed 4-wheel 1 kHz loop is (issue 13)."""
     probe = make_probe(list(WHEELS))
     rng = random.Random(12)
     for sig in (signal.SIGINT, signal.SIGINT, signal.SIGTERM, signal.SIGINT, signal.SIGTERM):
         t_start = time.time_ns()
-        proc = start(ros_context)
+        proc = start(child_env)
         try:
             assert wait_until(lambda t=t_start: fed(probe, after_ns=t), 30.0, interval_s=0.01), \
                 'no wrench'
@@ -80,14 +71,14 @@ def test_signals_at_random_moments_of_the_step_loop(ros_context, make_probe, wai
 
 
 @pytest.mark.timeout(200)
-def test_hostile_payloads_from_another_process_node_keeps_publishing(ros_context, make_probe,
+def test_hostile_payloads_from_another_process_node_keeps_publishing(child_env, make_probe,
                                                                      wait_until):
     from rclpy.serialization import serialize_message
 
     from pac2002_ros import ros_io
 
     probe = make_probe(list(WHEELS))
-    proc = start(ros_context, '-p', 'fr.vertical:=deflection')
+    proc = start(child_env, '-p', 'fr.vertical:=deflection')
     try:
         assert wait_until(lambda: fed(probe), 30.0, interval_s=0.01), 'no wrench'
         valid = serialize_message(ros_io.TwistStamped())
@@ -114,11 +105,11 @@ def test_hostile_payloads_from_another_process_node_keeps_publishing(ros_context
         assert bad not in err, err[-3000:]
 
 
-def first_wrench_s(ros_context, probe, wait_until) -> tuple[subprocess.Popen, float]:
+def first_wrench_s(child_env, probe, wait_until) -> tuple[subprocess.Popen, float]:
     """Start a node process; return it and the time to its first fed wrench [s]."""
     t_start = time.time_ns()
     t0 = time.monotonic()
-    proc = start(ros_context)
+    proc = start(child_env)
     ok = wait_until(lambda: fed(probe, after_ns=t_start), 60.0, interval_s=0.005)
     dt = time.monotonic() - t0
     if not ok:
@@ -128,15 +119,15 @@ def first_wrench_s(ros_context, probe, wait_until) -> tuple[subprocess.Popen, fl
 
 
 @pytest.mark.timeout(300)
-def test_sigkill_then_restart_publishes_promptly(ros_context, make_probe, wait_until):
+def test_sigkill_then_restart_publishes_promptly(child_env, make_probe, wait_until):
     """A node killed with SIGKILL and started again publishes within 3 s of its start (or,
     on a machine too loaded for that, not much later than a fresh start in the same run: the
     killed node's leftovers in DDS do not hold it up)."""
     probe = make_probe(list(WHEELS))
-    proc, fresh = first_wrench_s(ros_context, probe, wait_until)
+    proc, fresh = first_wrench_s(child_env, probe, wait_until)
     proc.kill()              # SIGKILL: no cleanup, its DDS participant left behind
     proc.communicate()
-    proc, again = first_wrench_s(ros_context, probe, wait_until)
+    proc, again = first_wrench_s(child_env, probe, wait_until)
     err = stop(proc)
     print(f'first wrench after start: fresh {fresh:.2f} s, after SIGKILL {again:.2f} s')
     assert proc.returncode == 0, err[-3000:]

@@ -1,7 +1,6 @@
 """The executables: `python -m pac2002_ros.node` (clean shutdown, exit codes) and the demo."""
 
 import itertools
-import os
 from pathlib import Path
 import signal
 import subprocess
@@ -12,20 +11,12 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def env_for(domain_id: int) -> dict[str, str]:
-    env = dict(os.environ)
-    env['ROS_DOMAIN_ID'] = str(domain_id)
-    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    env['PYTHONPATH'] = os.pathsep.join(p for p in (str(ROOT), env.get('PYTHONPATH')) if p)
-    return env
-
-
 @pytest.mark.parametrize('executor', ['events', 'single'])
-def test_node_process_runs_and_stops_cleanly(ros_context, make_probe, wait_until, executor):
+def test_node_process_runs_and_stops_cleanly(child_env, make_probe, wait_until, executor):
     probe = make_probe(['fl', 'fr'])
     cmd = [sys.executable, '-m', 'pac2002_ros.node', '--executor', executor, '--ros-args',
            '-p', 'wheels:=[fl, fr]', '-p', 'rate_hz:=200', '-p', 'transient_model:=steady_state']
-    proc = subprocess.Popen(cmd, env=env_for(ros_context.get_domain_id()), cwd=ROOT,
+    proc = subprocess.Popen(cmd, env=child_env, cwd=ROOT,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         def fed():
@@ -53,20 +44,20 @@ def test_node_process_runs_and_stops_cleanly(ros_context, make_probe, wait_until
     (['-p', 'tir_file:=/nonexistent.tir'], 'tir_file'),
     (['-p', 'wheels:=[a, a]'], 'wheels'),
 ])
-def test_node_process_bad_startup_parameter(ros_context, args, text):
+def test_node_process_bad_startup_parameter(child_env, args, text):
     cmd = [sys.executable, '-m', 'pac2002_ros.node', '--ros-args', *args]
-    proc = subprocess.run(cmd, env=env_for(ros_context.get_domain_id()), cwd=ROOT,
+    proc = subprocess.run(cmd, env=child_env, cwd=ROOT,
                           capture_output=True, text=True, timeout=60)
     assert proc.returncode == 2, proc.stderr
     assert f'tire_node: error: {text}' in proc.stderr
     assert 'Traceback' not in proc.stderr
 
 
-def test_demo_runs_and_ends_by_itself(ros_context, tmp_path):
+def test_demo_runs_and_ends_by_itself(child_env, tmp_path):
     png = tmp_path / 'demo.png'
     cmd = [sys.executable, '-m', 'pac2002_ros.demo', '--duration', '3', '--rate-hz', '500',
            '--plot', str(png)]
-    proc = subprocess.run(cmd, env=env_for(ros_context.get_domain_id()), cwd=ROOT,
+    proc = subprocess.run(cmd, env=child_env, cwd=ROOT,
                           capture_output=True, text=True, timeout=90)
     assert proc.returncode == 0, proc.stdout[-2000:] + proc.stderr[-2000:]
     assert 'summary' in proc.stdout
@@ -101,12 +92,12 @@ def test_config_files(ros_context, model_factory, name, wheels):
         node.destroy_node()
 
 
-def test_node_process_sim_time_events_executor(ros_context, make_probe, wait_until):
+def test_node_process_sim_time_events_executor(child_env, make_probe, wait_until):
     # the production path: EventsExecutor, /clock and inputs from another process
     probe = make_probe(['fl'])
     cmd = [sys.executable, '-m', 'pac2002_ros.node', '--ros-args', '-p', 'wheels:=[fl]',
            '-p', 'use_sim_time:=true', '-p', 'transient_model:=steady_state']
-    proc = subprocess.Popen(cmd, env=env_for(ros_context.get_domain_id()), cwd=ROOT,
+    proc = subprocess.Popen(cmd, env=child_env, cwd=ROOT,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     t0 = 50 * 1_000_000_000
     try:
