@@ -214,10 +214,11 @@ class _Collector:
 class _Transform(ast.NodeTransformer):
     """Bind the hooks and the mode of one step function (see the module docstring)."""
 
-    def __init__(self, fn: FunctionType, col: _Collector, mode: Mode, kernel_p: dict) -> None:
-        self.fn, self.col, self.mode, self.kernel_p = fn, col, mode, kernel_p
+    def __init__(self, fn: FunctionType, fdef: ast.FunctionDef, col: _Collector,
+                 kernel_p: dict) -> None:
+        self.fn, self.col, self.kernel_p = fn, col, kernel_p
         self.params = set(_params(fn))
-        self.local = set()
+        self.local = specialize._locals(fdef)
 
     def _callee_args(self, callee: FunctionType, args: list) -> list:
         names = _params(callee)
@@ -248,8 +249,6 @@ class _Transform(ast.NodeTransformer):
             qual = quals[id(obj)]
             if args and ast.unparse(args[0]) == 'backend.PY':     # the plain-float backend
                 args = args[1:]
-            if 'P' in _params(obj) and not self.kernel_p[qual]:
-                raise specialize.SpecializeError(f'{qual}: kernel without P')
             return ast.Call(ast.Name(self.col.formulas[qual], ast.Load()), args, [])
         if isinstance(obj, FunctionType) and obj.__module__.startswith(_PKG):
             return ast.Call(ast.Name(self.col.name_of(obj), ast.Load()),
@@ -291,9 +290,7 @@ def _step_source(fn: FunctionType, name: str, col: _Collector, mode: Mode,
         a.annotation = None
     fdef.body = [st for st in fdef.body if not (isinstance(st, ast.Expr)
                                                 and isinstance(st.value, ast.Constant))]
-    tr = _Transform(fn, col, mode, kernel_p)
-    tr.local = specialize._locals(fdef)
-    tr.visit(fdef)
+    _Transform(fn, fdef, col, kernel_p).visit(fdef)
     specialize._Specialiser(None, mode, {}, None).visit(fdef)    # M.x -> constant, fold
     ast.fix_missing_locations(fdef)
     return ast.unparse(fdef)
@@ -318,10 +315,10 @@ def generate(spec: StepSpec) -> str:
         used |= u
     lfn, u = kernels.kernel_function(law, '_k_law')
     used |= u
-    steps = [_step_source(fn, name, col, spec.mode, kernel_p)
-             for name, fn in list(col.steps.items())]
-    if set(col.steps) != {n for n in col.names.values()}:
-        raise specialize.SpecializeError('step functions changed while generating')
+    collected = list(col.steps.items())
+    steps = [_step_source(fn, name, col, spec.mode, kernel_p) for name, fn in collected]
+    if len(col.steps) != len(collected):     # the transform met a call the walk did not
+        raise specialize.SpecializeError('a step function was reached only while generating')
     state_cls, const_cls = type(cls.initial), cls.Const
     rec = {**col.records, 'Forces': Forces, state_cls.__name__: state_cls,
            const_cls.__name__: const_cls}
