@@ -127,3 +127,15 @@ def test_standstill_transition_completes(params):
     for _ in range(n):
         m.step(DT, w)
     assert not m.in_transition(0)
+
+
+def test_blend_weights_follow_x_fields():
+    """transition.blend uses rx for exactly the X_FIELDS and ry for every other field."""
+    from pac2002_ros.model.steady_state import Forces
+    from pac2002_ros.model.transient.transition import X_FIELDS, Blend, blend
+
+    n = len(Forces._fields)
+    got = blend(Forces(*([1.0] * n)), Forces(*([0.0] * n)), Blend(1.0, 0.25, 0.75))
+    want = {f: 0.25 if f in X_FIELDS else 0.75 for f in Forces._fields}
+    assert got._asdict() == want
+    assert set(X_FIELDS) <= set(Forces._fields)
