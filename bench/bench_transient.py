@@ -3,7 +3,9 @@
 Every model with and without turn slip, at a realistic operating point (four wheels at
 different speeds and slips), after a warm-up; also the steady-state law alone per wheel
 (``forces_solver``) and the model's own bookkeeping (a frozen law, on the Python path).
-``rows`` is ``step_rows`` (the node's path), ``step()`` adds the TireForces arrays.
+``rows`` is ``step_rows`` (the node's path), ``step()`` adds the TireForces arrays.  Also
+the vertical load from deflection of 4 hub wheels (``TireWheels.set_loads``, the MuJoCo car's
+path).
 Times are printed in scalar Magic Formula blocks (the unit: the least disturbed of three
 timings before the run, so a noisy moment can only raise the counts; printed again after),
 ``y = D·sin(C·atan(B·x − E·(B·x − atan(B·x))))`` on Python floats, timed in the same run
@@ -76,6 +78,27 @@ class _FrozenLaw(TireLaw):
         return self._row
 
 
+def set_loads_us(params, calls: int) -> float:
+    """Median time [us] of one ``TireWheels.set_loads`` of 4 hub wheels (Fz from deflection).
+
+    Compiled: one call of the step module's ``loads``; Python: ``VerticalModel.force`` per
+    wheel (the same ``vertical.vertical_load``).
+    """
+    from pac2002_ros.wheels import TireWheels
+
+    w = TireWheels.for_hub([params] * 4, ['left', 'right', 'left', 'right'], 'contact_mass')
+    for i, rho in enumerate((0.010, 0.012, 0.008, 0.011)):
+        w.inputs.rho[i], w.inputs.rho_dot[i], w.inputs.omega[i] = rho, 0.05, 60.0
+    stepping = [True] * 4
+    times = []
+    for _ in range(max(calls // BLOCK, 5)):
+        t0 = time.perf_counter()
+        for _ in range(BLOCK):
+            w.set_loads(stepping)
+        times.append((time.perf_counter() - t0) / BLOCK)
+    return float(np.median(times)) * 1e6
+
+
 def main() -> None:
     """Run the benchmark and print the numbers."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[0])
@@ -118,6 +141,9 @@ def main() -> None:
                         if mname == 'contact_mass' and ts else '')
                 print(f'[{name}] {mname:18s} {"on" if ts else "off":>9s} {rows:10.1f} '
                       f'{rows * 1e-6 / blk:7.1f} {full:11.1f} {own:9.1f}{note}')
+        loads = set_loads_us(params, args.steps)
+        print(f'[{name}] vertical load from deflection, 4 hub wheels (TireWheels.set_loads): '
+              f'{loads:6.2f} us = {loads * 1e-6 / blk:5.1f} blocks')
     kernels.set_enabled(None)
     units += [scalar_block_s() for _ in range(3)]
     print(f'unit after the run: {min(units[3:]) * 1e9:.0f} ns (before {min(units[:3]) * 1e9:.0f})')

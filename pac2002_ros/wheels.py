@@ -272,6 +272,7 @@ class TireWheels:
         # Fz from the held load; else from the deflection (W/deflection or the hub geometry)
         self._by_load = [v == 'load' and m == 'road'
                          for v, m in zip(setup.vertical, setup.input, strict=True)]
+        self._vertical_arrays = None     # (VC, T) of the compiled loads, made on first use
         self._center = setup.output_point == 'wheel_center'
         self.setup = setup
 
@@ -354,14 +355,39 @@ class TireWheels:
         """
         inp, fz, by_load, vertical = self.inputs, self.fz, self._by_load, self._vertical
         fx, fy = self._fx, self._fy
+        loads = self._compiled_loads() if not all(by_load) else None
         for i in range(self.n):
             if not stepping[i]:
                 fz[i] = 0.0
             elif by_load[i]:
                 fz[i] = inp.Fz[i]
+            elif loads is not None:   # Fz from deflection, compiled (vertical.vertical_load)
+                fz[i] = loads[i]
             else:   # Fz from deflection (vertical.py), E116 terms from the last record
-                fz[i] = float(vertical[i].force(inp.rho[i], inp.rho_dot[i], inp.gamma[i],
-                                                inp.omega[i], fx[i], fy[i]))
+                fz[i] = vertical[i].force(inp.rho[i], inp.rho_dot[i], inp.gamma[i],
+                                          inp.omega[i], fx[i], fy[i])
+
+    def _compiled_loads(self) -> list[float] | None:
+        """Fz from deflection of every wheel in the model's compiled step, or None.
+
+        One call of the step module's ``loads`` (``CompiledStep.vertical_loads``) over the
+        held deflection inputs and the last recorded Fx, Fy (E116); the rows of load-input
+        wheels are computed too and not used.  None when the model steps on the Python path.
+        """
+        step = getattr(self.model, 'compiled_step', None)
+        if step is None:
+            return None
+        arrays = self._vertical_arrays
+        if arrays is None:
+            from pac2002_ros.model.transient.compiled import vertical_arrays
+
+            VC, T = vertical_arrays(self._vertical)
+            arrays = self._vertical_arrays = (VC, T, np.empty((6, self.n)), np.empty(self.n))
+        VC, T, X, out = arrays
+        inp = self.inputs
+        X[:] = (inp.rho, inp.rho_dot, inp.gamma, inp.omega, self._fx, self._fy)
+        step.vertical_loads(X, VC, T, out)
+        return out.tolist()
 
     def step_rows(self, dt: float) -> list[tuple[float, ...]]:
         """One model step of the held inputs as per-wheel rows of the ``TireForces`` fields.

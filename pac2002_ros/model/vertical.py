@@ -20,17 +20,19 @@ A simulator can send the load itself or the tyre deflection rho = R0 - Rl [m] (E
   without a table, ``BOTTOM_STIFF·max(rho - (R0 - RIM_RADIUS - BOTTOM_OFFST), 0)`` (the MF 6.1
   bottoming law, BOTTOM_* defaults of spec §2.6) [R] (pinned by test_bottoming_law_without_table).
 
-numpy only (no scipy): floats in give floats out, arrays give arrays; the formulas go through
-the math backend (``backend.PY`` for floats, ``backend.NP`` when any input is an array).
+One source on floats: :func:`vertical_load` (with :func:`elastic_load`, :func:`bottom_load`,
+:func:`curve_value`) is written in the step-function subset of ``transient/compiled.py``, which
+copies it into the compiled step modules (``loads``: every wheel's Fz in one call, issue 9);
+:class:`VerticalModel` runs the same functions on floats, and element by element on arrays.
+numpy only (no scipy).
 
 [R] pinned by test_load_table_is_interpolated_monotonically.
 """
 
 from __future__ import annotations
 
-from bisect import bisect_right
 import itertools
-import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -83,35 +85,12 @@ class MonotoneCubic:
             m[-1] = _end_slope(h[-1], h[-2], d[-1], d[-2])
         self.x, self.y, self.m = xs, ys, m
         self.linear = extrapolate == 'linear'
-        self._xa, self._ya, self._ma = np.array(xs), np.array(ys), np.array(m)
 
     def __call__(self, q):
         """Evaluate at ``q`` (float or array)."""
-        if np.ndim(q) == 0:
-            return self._scalar(float(q))
-        return self._array(np.asarray(q, dtype=float))
-
-    def _scalar(self, q: float) -> float:
-        xs, ys, m = self.x, self.y, self.m
-        if q <= xs[0]:
-            return ys[0] + (m[0] * (q - xs[0]) if self.linear else 0.0)
-        if q >= xs[-1]:
-            return ys[-1] + (m[-1] * (q - xs[-1]) if self.linear else 0.0)
-        k = bisect_right(xs, q) - 1
-        h = xs[k + 1] - xs[k]
-        t = (q - xs[k]) / h
-        return _hermite(t, h, ys[k], ys[k + 1], m[k], m[k + 1])
-
-    def _array(self, q):
-        xs, ys, m = self._xa, self._ya, self._ma
-        k = np.clip(np.searchsorted(xs, q, side='right') - 1, 0, len(xs) - 2)
-        h = xs[k + 1] - xs[k]
-        t = np.clip((q - xs[k]) / h, 0.0, 1.0)
-        out = _hermite(t, h, ys[k], ys[k + 1], m[k], m[k + 1])
-        lo_slope = m[0] if self.linear else 0.0
-        hi_slope = m[-1] if self.linear else 0.0
-        out = np.where(q < xs[0], ys[0] + lo_slope * (q - xs[0]), out)
-        return np.where(q > xs[-1], ys[-1] + hi_slope * (q - xs[-1]), out)
+        xs, ys, m, n = self.x, self.y, self.m, float(len(self.x))
+        lin = 1.0 if self.linear else 0.0
+        return _each(lambda v: curve_value(xs, ys, m, n, lin, v), q)
 
 
 def _end_slope(h0: float, h1: float, d0: float, d1: float) -> float:
@@ -132,6 +111,94 @@ def _hermite(t, h, y0, y1, m0, m1):
             + (-2.0 * t3 + 3.0 * t2) * y1 + (t3 - t2) * h * m1)
 
 
+class VerticalConst(NamedTuple):
+    """Per-tyre constants of :func:`vertical_load` (floats: a compiled step's row)."""
+
+    law: float          # LAW_PAC2002, LAW_MFEVAL or LAW_TABLE (the elastic part)
+    q1: float           # QFZ1 (pac2002) or Q_FZ1 (mfeval, E115)
+    q2: float           # QFZ2 or Q_FZ2
+    q3: float           # QFZ3 (pac2002 camber term)
+    scale: float        # pressure, LCZ and FNOMIN factor [N]
+    R0: float           # UNLOADED_RADIUS [m]
+    damping: float      # VERTICAL_DAMPING [N s/m]
+    n_load: float       # points of the [DEFLECTION_LOAD_CURVE] table (0: none)
+    n_bottom: float     # points of the [BOTTOMING_CURVE] table (0: none)
+    stiff: float        # BOTTOM_STIFF [N/m] (no bottoming table)
+    rho_bottom: float   # deflection where the rim meets the road [m] [R]
+
+
+LAW_PAC2002, LAW_MFEVAL, LAW_TABLE = 0.0, 1.0, 2.0
+
+
+def curve_value(xs, ys, ms, n: float, linear: float, q: float) -> float:
+    """Monotone cubic through the first ``n`` points (xs, ys) with slopes ms, at ``q``.
+
+    Beyond the ends: linear with the end slopes (``linear`` > 0) or the end values.  The one
+    evaluation of :class:`MonotoneCubic` (and of the compiled vertical load).
+    """
+    last = int(n) - 1
+    if q <= xs[0]:
+        return ys[0] + (ms[0] * (q - xs[0]) if linear > 0.0 else 0.0)
+    if q >= xs[last]:
+        return ys[last] + (ms[last] * (q - xs[last]) if linear > 0.0 else 0.0)
+    k = 0
+    for j in range(1, last):             # the segment xs[k] <= q < xs[k + 1] (short tables)
+        if xs[j] <= q:
+            k = j
+        else:
+            break
+    h = xs[k + 1] - xs[k]
+    return _hermite((q - xs[k]) / h, h, ys[k], ys[k + 1], ms[k], ms[k + 1])
+
+
+def elastic_load(P, V: VerticalConst, T, rho: float, gamma: float, omega: float, Fx: float,
+                 Fy: float) -> float:
+    """Elastic load F_el(rho) [N] of one tyre (module docstring); < 0 possible for rho < 0.
+
+    ``T``: the tables, ``T[0]`` = (x, y, slopes) of [DEFLECTION_LOAD_CURVE], ``T[1]`` of
+    [BOTTOMING_CURVE].
+    """
+    if V.law == LAW_TABLE:
+        L = T[0]
+        return curve_value(L[0], L[1], L[2], V.n_load, 1.0, rho)        # §4 #17 table [A]
+    x = rho / V.R0
+    if V.law == LAW_PAC2002:
+        return (V.q1 * x + V.q2 * x * x + V.q3 * gamma * gamma * x) * V.scale   # §4 #17 [C]
+    E = speed_force_factor(backend.PY, P, omega, Fx, Fy)                # E116 [B A3.3]
+    return (V.q2 * x * x + V.q1 * x) * E * V.scale                      # E117 (Fz of x)
+
+
+def bottom_load(V: VerticalConst, T, rho: float) -> float:
+    """Rim-contact load [N] (>= 0): [BOTTOMING_CURVE] (0 below its first row) or the law [R].
+
+    The law without a table: BOTTOM_STIFF·max(rho - rho_bottom, 0) [R] (pinned by
+    test_bottoming_law_without_table).
+    """
+    if V.n_bottom > 0.0:
+        B = T[1]
+        if rho < B[0][0]:
+            return 0.0
+        return max(curve_value(B[0], B[1], B[2], V.n_bottom, 1.0, rho), 0.0)
+    return V.stiff * max(rho - V.rho_bottom, 0.0)
+
+
+def vertical_load(P, V: VerticalConst, T, rho: float, rho_dot: float, gamma: float,
+                  omega: float, Fx: float, Fy: float) -> float:
+    """Vertical load Fz >= 0 [N] of one tyre at deflection ``rho`` (module docstring).
+
+    The one source of the vertical law: :class:`VerticalModel` runs it on floats, a compiled
+    step module (``transient/compiled.py``) copies it.  0 when ``rho`` <= 0 (off the road),
+    when the sum is negative (the road only pushes) or not finite.
+    """
+    if not rho > 0.0:
+        return 0.0                                                      # no contact, no load
+    Fz = (elastic_load(P, V, T, rho, gamma, omega, Fx, Fy) + V.damping * rho_dot
+          + bottom_load(V, T, rho))
+    if Fz > 0.0 and Fz - Fz == 0.0:
+        return Fz
+    return 0.0
+
+
 class VerticalModel:
     """Vertical tyre force from deflection and deflection rate for one tyre.
 
@@ -141,6 +208,13 @@ class VerticalModel:
         Tyre parameters (SI).
     preset : str
         ``'mfeval'`` or ``'pac2002'``: which elastic law applies without a load table.
+
+    Attributes
+    ----------
+    const : VerticalConst
+        The constants of :func:`vertical_load`.
+    tables : tuple
+        ``(x, y, slopes)`` of the load and the bottoming curve (empty lists: no table).
     """
 
     def __init__(self, params, preset: str = 'mfeval') -> None:
@@ -148,51 +222,46 @@ class VerticalModel:
             raise ModelInputError(f'preset must be one of {PRESETS}, got {preset!r}')
         P = params
         self.params, self.preset = P, preset
-        self.R0, self.FNOMIN = P.UNLOADED_RADIUS, P.FNOMIN
-        self.damping = P.VERTICAL_DAMPING
         table = tuple(getattr(P, 'DEFLECTION_LOAD_CURVE', ()) or ())
         self.load_curve = _curve(table, 'DEFLECTION_LOAD_CURVE', P) if table else None
         bottom = tuple(getattr(P, 'BOTTOMING_CURVE', ()) or ())
         self.bottom_curve = _curve(bottom, 'BOTTOMING_CURVE', P) if bottom else None
-        # [R] below: pinned by test_bottoming_law_without_table
-        self.rho_bottom = P.UNLOADED_RADIUS - P.RIM_RADIUS - P.BOTTOM_OFFST  # [R] MF 6.1 law
         dpi = pressure_increment(backend.PY, P, P.INFLPRES)             # E14 [B 4.E2b]
-        self.dpi = dpi
         k = P.VERTICAL_STIFFNESS * P.UNLOADED_RADIUS / P.FNOMIN
         if preset == 'pac2002':
             qfz1 = P.QFZ1 if (P.QFZ1 != 0.0 and 'QFZ1' not in P.defaults_used) else k  # §4 #17 [C]
-            self.q1, self.q2 = qfz1, P.QFZ2
-            self.scale = (1.0 + P.QPFZ1 * dpi) * P.LCZ * P.FNOMIN        # §4 #17 [C]
+            q1, q2, q3 = qfz1, P.QFZ2, P.QFZ3
+            scale = (1.0 + P.QPFZ1 * dpi) * P.LCZ * P.FNOMIN            # §4 #17 [C]
+            law = LAW_PAC2002
         else:
-            self.q1 = q_fz1(P)                                          # E115 [P eq 4]
-            self.q2 = P.Q_FZ2
-            self.scale = (1.0 + P.PFZ1 * dpi) * P.FNOMIN                # E116 factor [B A3.3]
+            q1, q2, q3 = q_fz1(P), P.Q_FZ2, 0.0                         # E115 [P eq 4]
+            scale = (1.0 + P.PFZ1 * dpi) * P.FNOMIN                     # E116 factor [B A3.3]
+            law = LAW_MFEVAL
+        if self.load_curve is not None:
+            law = LAW_TABLE
+        curves = (self.load_curve, self.bottom_curve)
+        self.tables = tuple((c.x, c.y, c.m) if c else ([], [], []) for c in curves)
+        self.const = VerticalConst(
+            law, q1, q2, q3, scale, P.UNLOADED_RADIUS, P.VERTICAL_DAMPING,
+            float(len(self.tables[0][0])), float(len(self.tables[1][0])), P.BOTTOM_STIFF,
+            P.UNLOADED_RADIUS - P.RIM_RADIUS - P.BOTTOM_OFFST)          # [R] MF 6.1 law
 
     def elastic(self, rho, gamma=0.0, omega=0.0, Fx=0.0, Fy=0.0):
         """Elastic load F_el(rho) [N] (no damping, no bottoming); may be < 0 for rho < 0."""
-        if self.load_curve is not None:
-            return self.load_curve(rho)                                 # §4 #17 table [A]
-        x = rho / self.R0
-        if self.preset == 'pac2002':
-            g2 = gamma * gamma
-            return (self.q1 * x + self.q2 * x * x + self.params.QFZ3 * g2 * x) * self.scale
-        E = speed_force_factor(_xp(omega, Fx, Fy), self.params, omega, Fx, Fy)  # E116
-        return (self.q2 * x * x + self.q1 * x) * E * self.scale         # E117 (Fz of x)
+        P, V, T = self.params, self.const, self.tables
+        return _each(lambda r, g, o, x, y: elastic_load(P, V, T, r, g, o, x, y),
+                     rho, gamma, omega, Fx, Fy)
 
     def bottoming(self, rho):
         """Rim-contact load [N] (>= 0): [BOTTOMING_CURVE] or the BOTTOM_STIFF law [R].
 
         [R] pinned by test_bottoming_law_without_table.
         """
-        xp = _xp(rho)
-        if self.bottom_curve is not None:
-            f = self.bottom_curve(rho)
-            first = self.bottom_curve.x[0]
-            return xp.where(rho < first, 0.0, xp.fmax(f, 0.0))
-        return self.params.BOTTOM_STIFF * xp.fmax(rho - self.rho_bottom, 0.0)
+        V, T = self.const, self.tables
+        return _each(lambda r: bottom_load(V, T, r), rho)
 
     def force(self, rho, rho_dot=0.0, gamma=0.0, omega=0.0, Fx=0.0, Fy=0.0):
-        """Vertical load Fz >= 0 [N].
+        """Vertical load Fz >= 0 [N] (:func:`vertical_load`).
 
         Parameters
         ----------
@@ -212,14 +281,12 @@ class VerticalModel:
         float or ndarray
             Fz [N], finite and >= 0; 0 whenever rho <= 0 (tyre off the road).
         """
-        Fz = (self.elastic(rho, gamma, omega, Fx, Fy) + self.damping * rho_dot
-              + self.bottoming(rho))
-        xp = _xp(Fz, rho)
-        Fz = xp.where(rho > 0.0, Fz, 0.0)                               # no contact, no load
-        Fz = xp.fmax(Fz, 0.0)                                           # the road only pushes
-        if type(Fz) in _SCALARS or np.ndim(Fz) == 0:
-            return float(Fz) if math.isfinite(Fz) else 0.0
-        return np.where(np.isfinite(Fz), Fz, 0.0)
+        P, V, T = self.params, self.const, self.tables
+        if (type(rho) in _SCALARS and type(rho_dot) in _SCALARS and type(gamma) in _SCALARS
+                and type(omega) in _SCALARS and type(Fx) in _SCALARS
+                and type(Fy) in _SCALARS):          # the per-step path: plain floats
+            return vertical_load(P, V, T, rho, rho_dot, gamma, omega, Fx, Fy)
+        return _each(lambda *a: vertical_load(P, V, T, *a), rho, rho_dot, gamma, omega, Fx, Fy)
 
 
 def vertical_force(params, rho, rho_dot=0.0, gamma=0.0, omega=0.0, preset: str = 'mfeval'):
@@ -260,12 +327,16 @@ def _curve(table, name: str, P) -> MonotoneCubic:
 _SCALARS = (float, int)
 
 
-def _xp(*values):
-    """Return the math backend for ``values``: PY if all are scalars, else NP.
+def _each(fn, *args):
+    """``fn`` of floats at every element of the broadcast ``args``.
 
-    Plain floats are recognised without ``np.ndim`` (~1 µs each: the node's per-step path).
+    A float if all are scalars, else a float array: the array path of the float law.
     """
-    for v in values:
-        if type(v) not in _SCALARS and np.ndim(v) != 0:
-            return backend.NP
-    return backend.PY
+    if all(type(a) in _SCALARS or np.ndim(a) == 0 for a in args):
+        return float(fn(*(float(a) for a in args)))
+    b = np.broadcast_arrays(*(np.asarray(a, dtype=float) for a in args))
+    out = np.empty(b[0].shape)
+    flat = out.reshape(-1)
+    for k, vals in enumerate(zip(*(x.ravel().tolist() for x in b), strict=True)):
+        flat[k] = fn(*vals)
+    return out

@@ -334,6 +334,11 @@ class TransientModel:
         """Whether the wheels step in one compiled call (``compiled.py``)."""
         return self._fast is not None
 
+    @property
+    def compiled_step(self):
+        """The ``compiled.CompiledStep`` the wheels step in, or None (Python path)."""
+        return self._fast
+
     def states(self) -> list:
         """Return the state of every wheel (NamedTuples like ``initial``; a copy)."""
         return self._fast.states() if self._fast is not None else list(self._state)

@@ -40,16 +40,17 @@ import typing
 import numpy as np
 
 from pac2002_ros.errors import ModelInputError
-from pac2002_ros.model import kernels, specialize
+from pac2002_ros.model import kernels, specialize, vertical
 from pac2002_ros.model.modes import Mode
 from pac2002_ros.model.steady_state import _FORCE_IDX, Forces
 from pac2002_ros.model.transient import base
 
-_PKG = 'pac2002_ros.model.transient'
+# modules of the step functions: the transient models and the vertical load (vertical.py)
+_STEP_MODULES = ('pac2002_ros.model.transient', 'pac2002_ros.model.vertical')
 HOOK_KERNELS = {'radius': 'common.rolling_radius', 'slips': 'kinematics.wheel_slips'}
 LAW_HOOKS = ('law', 'law_old')
 DROPPED = ('update', *LAW_HOOKS, *HOOK_KERNELS, 'M')   # step-function arguments bound here
-_BUILTINS = ('abs', 'min', 'max')
+_BUILTINS = ('abs', 'min', 'max', 'int', 'range')   # range: only as `for name in range(...)`
 N_OUT = len(base.TireForces._fields)
 
 
@@ -60,7 +61,7 @@ class StepSpec:
     model: str           # the model's name (transient.MODELS)
     mode: Mode
     structure: tuple     # kernels.structure of the wheels' parameters
-    eager = ('step',)    # what kernels.load compiles (the module's EAGER)
+    eager = ('step', 'loads')    # what kernels.load compiles (the module's EAGER)
 
     def source(self) -> str:
         """Return the generated module (kernels.load writes, imports and compiles it)."""
@@ -74,7 +75,7 @@ class StepSpec:
 @functools.lru_cache(maxsize=1)
 def _sources_digest() -> str:
     h = hashlib.sha256()
-    for path in sorted(Path(__file__).parent.glob('*.py')):
+    for path in [*sorted(Path(__file__).parent.glob('*.py')), Path(vertical.__file__)]:
         h.update(path.read_bytes())
     return h.hexdigest()
 
@@ -150,6 +151,11 @@ def _formula_quals() -> dict[int, str]:
     return {id(fn): q for q, fn in specialize._functions()[1].items()}
 
 
+def _is_step(obj) -> bool:
+    """Whether ``obj`` is a step function (a function of the step modules)."""
+    return isinstance(obj, FunctionType) and obj.__module__.startswith(_STEP_MODULES)
+
+
 def _params(fn: FunctionType) -> list[str]:
     return list(inspect.signature(fn).parameters)
 
@@ -201,7 +207,7 @@ class _Collector:
             return
         if id(obj) in self._quals:
             self.formula(self._quals[id(obj)])
-        elif isinstance(obj, FunctionType) and obj.__module__.startswith(_PKG):
+        elif _is_step(obj):
             self.name_of(obj)
         elif isinstance(obj, type) and issubclass(obj, tuple) and hasattr(obj, '_fields'):
             self.records[name] = obj
@@ -250,7 +256,7 @@ class _Transform(ast.NodeTransformer):
             if args and ast.unparse(args[0]) == 'backend.PY':     # the plain-float backend
                 args = args[1:]
             return ast.Call(ast.Name(self.col.formulas[qual], ast.Load()), args, [])
-        if isinstance(obj, FunctionType) and obj.__module__.startswith(_PKG):
+        if _is_step(obj):
             return ast.Call(ast.Name(self.col.name_of(obj), ast.Load()),
                             self._callee_args(obj, args), [])
         return node
@@ -301,6 +307,7 @@ def generate(spec: StepSpec) -> str:
     cls = _model_class(spec.model)
     col = _Collector(cls.update)
     root = col.name_of(base.wheel_step)
+    vroot = col.name_of(vertical.vertical_load)
     # the Magic Formula of the mode: phi is given exactly with turn slip (E144)
     law = kernels.solve_spec_of(spec.structure, spec.mode, True, spec.mode.turn_slip,
                                 _FORCE_IDX)
@@ -321,7 +328,7 @@ def generate(spec: StepSpec) -> str:
         raise specialize.SpecializeError('a step function was reached only while generating')
     state_cls, const_cls = type(cls.initial), cls.Const
     rec = {**col.records, 'Forces': Forces, state_cls.__name__: state_cls,
-           const_cls.__name__: const_cls}
+           const_cls.__name__: const_cls, 'VerticalConst': vertical.VerticalConst}
     for c in list(rec.values()):
         rec.update({t.__name__: t for t in _nested(c).values()})
     imports = sorted({(c.__module__, n) for n, c in rec.items()})
@@ -347,14 +354,16 @@ def generate(spec: StepSpec) -> str:
         f'        return Forces({whole})',
         f'    return Forces({fin})',
     ]
-    return _module(spec, cls, root, imports, used, fns, lfn, law_src, steps)
+    return _module(spec, cls, (root, vroot), imports, used, fns, lfn, law_src, steps)
 
 
-def _module(spec, cls, root, imports, used, fns, lfn, law_src, steps) -> str:
+def _module(spec, cls, roots, imports, used, fns, lfn, law_src, steps) -> str:
+    root, vroot = roots
     state_cls = type(cls.initial)
     const_cls = cls.Const
     state_expr, ns = _row_expr(state_cls, 'S[i, {}]')
     const_expr, nc = _row_expr(const_cls, 'C[i, {}]')
+    vconst_expr, nv = _row_expr(vertical.VerticalConst, 'VC[i, {}]')
     init = _literal(cls.initial)
     jit = f'@{kernels._JIT})'
     out_stores = [f'        out[i, {j}] = o[{j}]' for j in range(N_OUT)]
@@ -362,6 +371,7 @@ def _module(spec, cls, root, imports, used, fns, lfn, law_src, steps) -> str:
                     for k, p in enumerate(flat_fields(state_cls))]
     arr2 = 'float64[:, ::1]'
     sig = f"'boolean(float64, {', '.join([arr2] * 6)})'"
+    load_sig = f"'void({arr2}, {arr2}, {arr2}, float64[:, :, :, ::1], float64[::1])'"
     lines = [
         f'"""Generated by pac2002_ros.model.transient.compiled: {spec.model} (do not edit).',
         '',
@@ -405,10 +415,23 @@ def _module(spec, cls, root, imports, used, fns, lfn, law_src, steps) -> str:
         '    return True',
         '',
         '',
+        jit,
+        'def loads(X, PA, VC, T, out):',
+        '    """Vertical load of every wheel from its deflection (vertical.vertical_load).',
+        '',
+        '    X (6, N): rho, rho_dot, gamma, omega, Fx, Fy; VC (N, n) VerticalConst rows;',
+        '    T (N, 2, 3, L): the load and the bottoming table (x, y, slopes); out (N,): Fz.',
+        '    """',
+        '    for i in range(X.shape[1]):',
+        f'        out[i] = {vroot}(PA[i], {vconst_expr}, T[i], X[0, i], X[1, i], X[2, i], '
+        'X[3, i], X[4, i], X[5, i])',
+        '',
+        '',
         f'N_STATE = {ns}',
         f'N_CONST = {nc}',
-        "EAGER = ('step',)",
-        f"SIGNATURES = {{'step': {sig}}}",
+        f'N_VERTICAL = {nv}',
+        "EAGER = ('step', 'loads')",
+        f"SIGNATURES = {{'step': {sig}, 'loads': {load_sig}}}",
         '',
     ]
     return '\n'.join(lines)
@@ -422,6 +445,7 @@ class CompiledStep:
     def __init__(self, mod: ModuleType, model, spec: StepSpec) -> None:
         cls = type(model)
         self.spec = spec
+        self._loads = mod.loads
         self._state_cls = type(cls.initial)
         self._model = model
         n = self._n = model.n_wheels
@@ -459,6 +483,16 @@ class CompiledStep:
             raise ModelInputError('inputs are not finite')    # not reached: _columns raised
         return self.out.tolist()
 
+    def vertical_loads(self, X: np.ndarray, VC: np.ndarray, T: np.ndarray,
+                       out: np.ndarray) -> None:
+        """Fz of every wheel from its deflection (``vertical.vertical_load``, compiled).
+
+        X (6, N): rho, rho_dot, gamma, omega, Fx, Fy; VC (N, n) ``VerticalConst`` rows; T
+        (N, 2, 3, L) the tables (:func:`vertical_arrays`); ``out`` (N,) receives Fz [N].
+        The parameters are the wheels' current ones (``PA``).
+        """
+        self._loads(X, self.PA, VC, T, out)
+
     def update_wheel(self, i: int, c, old, state) -> bool:
         """Set wheel ``i``'s parameters, previous law and state in place, if this module fits.
 
@@ -491,6 +525,26 @@ class CompiledStep:
 _SEQ = (list, np.ndarray)
 
 
+def vertical_arrays(models) -> tuple[np.ndarray, np.ndarray]:
+    """Return (VC, T) of :meth:`CompiledStep.vertical_loads` for per-wheel vertical models.
+
+    ``models``: a ``vertical.VerticalModel`` per wheel, or None (that wheel's row is zero;
+    its result is not used).  T is padded to the longest table (at least one point).
+    """
+    n = len(models)
+    VC = np.zeros((n, len(vertical.VerticalConst._fields)))
+    L = max([1, *(len(t[0]) for m in models if m is not None for t in m.tables)])
+    T = np.zeros((n, 2, 3, L))
+    for i, m in enumerate(models):
+        if m is None:
+            continue
+        VC[i] = m.const
+        for k, table in enumerate(m.tables):
+            for j, col in enumerate(table):
+                T[i, k, j, :len(col)] = col
+    return VC, T
+
+
 def spec_of(model) -> StepSpec | None:
     """Return the step module the wheels of ``model`` can share, or None (Python path)."""
     if not model.law.is_magic_formula() or not hasattr(type(model), 'Const'):
@@ -521,4 +575,4 @@ def plan(model, build: bool) -> CompiledStep | None:
 
 
 __all__ = ['CompiledStep', 'StepSpec', 'flat_fields', 'flatten', 'generate', 'plan', 'spec_of',
-           'unflatten']
+           'unflatten', 'vertical_arrays']

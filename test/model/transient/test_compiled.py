@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import logging
+import math
 from pathlib import Path
 
 import numpy as np
@@ -185,3 +186,72 @@ def test_node_builds_compile_in_a_child_process(model_backend, tmp_path, monkeyp
     step = kernels.load(spec).step
     assert sum(step.stats.cache_hits.values()) >= 1          # loaded, not compiled here
     assert not step.stats.cache_misses
+
+
+def _deflections(rng, n: int) -> np.ndarray:
+    """(6, n) rho, rho_dot, gamma, omega, Fx, Fy: contact, lift-off, bottoming, absurd values."""
+    X = np.vstack([rng.uniform(-0.02, 0.15, n), rng.normal(0.0, 2.0, n),
+                   rng.normal(0.0, 0.1, n), rng.normal(0.0, 100.0, n),
+                   rng.normal(0.0, 8000.0, n), rng.normal(0.0, 8000.0, n)])
+    X[0, :8] = [0.0, -1e-9, 1e-9, 1e3, 0.01, 0.01, 0.01, math.nan]
+    X[1, 4], X[3, 5], X[4, 6] = -1e9, math.inf, math.nan         # pulls off, non-finite terms
+    return X
+
+
+@needs_numba
+@pytest.mark.backend('compiled')
+@pytest.mark.parametrize('preset', ['mfeval', 'pac2002'])
+def test_compiled_vertical_load_identical(model_backend, preset, identity):
+    """The step modules' ``loads`` is vertical.vertical_load on floats, for every shared tyre
+    at once (tables of different lengths in one call, spec §4 #17, E115-E117)."""
+    from pac2002_ros.model.vertical import VerticalModel
+
+    tires = [_params(t) for t in TIRES]
+    rng = np.random.default_rng(3)
+    for tire, P in zip(TIRES, tires, strict=True):   # each tyre's module, all tyres' rows
+        step = make_model('steady_state', [P] * len(tires), len(tires),
+                          preset=preset).compiled_step
+        assert step is not None, tire
+        vms = [VerticalModel(Q, preset) for Q in tires]
+        VC, T = compiled.vertical_arrays(vms)
+        step.PA[:] = [kernels.pack(Q) for Q in tires]     # each wheel its own tyre (E116)
+        n = len(tires)
+        D = _deflections(rng, 10 * n)
+        for k in range(10):                          # the edge cases first, then random
+            X = D[:, k * n:(k + 1) * n].copy()
+            got = np.empty(n)
+            step.vertical_loads(X, VC, T, got)
+            ref = [vms[i].force(*X[:, i].tolist()) for i in range(n)]
+            identity.close(ref, got, f'{tire} {preset}', finite=True)
+            assert (got >= 0.0).all()
+
+
+@needs_numba
+@pytest.mark.backend('python')
+def test_wheels_take_the_compiled_vertical_load(model_backend, identity):
+    """TireWheels.set_loads: the compiled loads and the Python vertical models agree, hub and
+    road-deflection wheels beside a load wheel, E116 terms from the recorded Fx, Fy."""
+    from pac2002_ros.wheels import TireWheels, WheelSetup, build_model
+
+    P = _params('pac2002_235_60R16')
+    G = _params('335_65R22_5_G275MSA_60psi')
+    params = (P, G, P, G)
+    setup = WheelSetup(params, ('hub', 'road', 'road', 'road'),
+                       ('deflection', 'deflection', 'load', 'deflection'))
+    X = _deflections(np.random.default_rng(4), 8)[:, 8 - 4:]
+
+    def loads():
+        w = TireWheels(build_model('contact_mass', params, [False] * 4), setup)
+        assert (w.model.compiled_step is not None) == kernels.available()
+        inp = w.inputs
+        for i in range(4):
+            inp.rho[i], inp.rho_dot[i], inp.gamma[i], inp.omega[i] = X[:4, i].tolist()
+            inp.Fz[i] = 1234.0
+        w.record([(X[4, i], X[5, i], *(0.0,) * 11) for i in range(4)])
+        w.set_loads([True, True, True, False])
+        return list(w.fz)
+
+    ref, got = identity.both(loads)
+    identity.close(ref, got, 'set_loads', finite=True)
+    assert got[2] == 1234.0                           # the load wheel
+    assert got[3] == 0.0                              # a wheel not stepped
