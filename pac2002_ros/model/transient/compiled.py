@@ -16,10 +16,15 @@ is copied into a generated module, where
   the current and the previous law PA, PO (N, n_param), constants C (N, n_const), outputs
   (N, 13) in TireForces order.
 
+A second loop ``loads(X, PA, VC, T, out)`` gives every wheel's vertical load from its
+deflection: ``vertical.vertical_load`` and what it calls (module ``vertical`` is a step module
+too), with ``VerticalConst`` rows VC and the padded tables T (:func:`vertical_arrays`).
+
 A step function may use: assignments (tuple unpacking), if/else, conditional expressions,
-arithmetic and comparisons, ``math.*``, ``abs``/``min``/``max``, NamedTuple construction and
-field reads, calls of step functions, formula functions and hooks.  Anything else raises
-``SpecializeError`` when the module is generated.  One module serves every tyre of a mode
+arithmetic and comparisons, ``math.*``, ``abs``/``min``/``max``/``int``, ``for name in
+range(...)`` with ``break``, subscripts of its array arguments (the vertical tables),
+NamedTuple construction and field reads, calls of step functions, formula functions and
+hooks.  Anything else raises ``SpecializeError`` when the module is generated.  One module serves every tyre of a mode
 and structure (``kernels.structure``), any live scaling factor or W.mu (data), and any
 wheel count; it is compiled once per machine and cached on disk (kernels.py).
 """
