@@ -18,7 +18,6 @@ from __future__ import annotations
 import functools
 import math
 import operator
-import threading
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -43,43 +42,112 @@ _RE_TOL = 1e-9      # E23 stopping rule
 _RE_MAXIT = 100
 
 
-class Outputs(NamedTuple):
-    """The 30 steady-state outputs (spec §3.16), each an (N,) array; ISO-W, SI units."""
+OUTPUT_FIELDS = ('Fx', 'Fy', 'Fz', 'Mx', 'My', 'Mz', 'kappa', 'alpha', 'gamma', 'phit', 'Vx',
+                 'P', 'Re', 'rho', 'a2', 't', 'mux', 'muy', 'omega', 'Rl', 'b2', 'Mzr', 'Cx',
+                 'Cy', 'Cz', 'Kya', 'sigmax', 'sigmay', 'instKya', 'Kxk')
+"""Attribute names of :class:`Outputs`: ``COLUMNS`` as identifiers (``a2`` = 2a, ``b2`` = 2b)."""
 
-    Fx: Array
-    Fy: Array
-    Fz: Array
-    Mx: Array
-    My: Array
-    Mz: Array
-    kappa: Array
-    alpha: Array
-    gamma: Array
-    phit: Array
-    Vx: Array
-    P: Array
-    Re: Array
-    rho: Array
-    a2: Array
-    t: Array
-    mux: Array
-    muy: Array
-    omega: Array
-    Rl: Array
-    b2: Array
-    Mzr: Array
-    Cx: Array
-    Cy: Array
-    Cz: Array
-    Kya: Array
-    sigmax: Array
-    sigmay: Array
-    instKya: Array
-    Kxk: Array
+
+class Outputs:
+    """The 30 steady-state outputs (spec §3.16) of N rows; ISO-W, SI units.
+
+    Each field (``out.Fx``, ``out[k]``, iteration, unpacking) is an (N,) float array: a view
+    of row k of the (30, N) block of the evaluation (``as_array().T`` holds the same values),
+    made when the field is read, so one ``evaluate`` builds one array and no 30 field objects.
+    Fields are in MFeval column order (``COLUMNS``); the names are :data:`OUTPUT_FIELDS`.
+
+    Tuple-like, as the NamedTuple it replaces: ``len`` (30), ``out[k]`` (a slice gives a
+    tuple), iteration, ``_fields``, ``_asdict()``, ``_replace(**fields)`` (a new Outputs),
+    ``_make(fields)`` and ``Outputs(Fx, Fy, ...)`` (30 arrays of one length, positional or by
+    name; copied into a new block).  ``np.asarray(out)`` is the (30, N) block (a copy),
+    ``as_array()`` the (N, 30) matrix.  Equal when every field is equal (``np.array_equal``).
+    Not a ``tuple`` subclass; fields cannot be assigned (``out.Fx[:] = ...`` writes the block).
+    """
+
+    __slots__ = ('_a',)
+    _fields = OUTPUT_FIELDS
+
+    def __init__(self, *fields, **named) -> None:
+        if len(fields) + len(named) != 30 or set(named) - set(OUTPUT_FIELDS[len(fields):]):
+            raise TypeError(f'Outputs takes the 30 fields {OUTPUT_FIELDS} (positional or by '
+                            f'name), got {len(fields)} positional and {sorted(named)}')
+        rows = [*fields, *(named[f] for f in OUTPUT_FIELDS[len(fields):])]
+        try:
+            block = np.array(np.broadcast_arrays(*(np.asarray(r, dtype=float) for r in rows)))
+        except ValueError as err:
+            raise ValueError(f'Outputs fields must have one length: {err}') from None
+        if block.ndim != 2:
+            raise ValueError(f'Outputs fields must be 1-D arrays, got shape {block.shape[1:]}')
+        self._a = block
+
+    @classmethod
+    def _make(cls, iterable) -> Outputs:
+        """Return new Outputs from an iterable of the 30 fields (as ``NamedTuple._make``)."""
+        return cls(*iterable)
+
+    def _asdict(self) -> dict[str, Array]:
+        """Return the fields by name, in order."""
+        return dict(zip(OUTPUT_FIELDS, self._a, strict=False))
+
+    def _replace(self, **fields) -> Outputs:
+        """Return new Outputs with the given fields replaced (as ``NamedTuple._replace``)."""
+        bad = set(fields) - set(OUTPUT_FIELDS)
+        if bad:
+            raise ValueError(f'Got unexpected field names: {sorted(bad)!r}')
+        return Outputs(*(fields.get(f, r) for f, r in zip(OUTPUT_FIELDS, self._a,
+                                                          strict=False)))
 
     def as_array(self) -> Array:
-        """Return the (N, 30) matrix in MFeval column order."""
-        return np.column_stack(self)
+        """Return the (N, 30) matrix in MFeval column order (a new C-ordered array)."""
+        return self._a[:30].T.copy()
+
+    def __array__(self, dtype=None, copy=None) -> np.ndarray:
+        return np.array(self._a[:30], dtype=dtype)
+
+    def __len__(self) -> int:
+        return 30
+
+    def __getitem__(self, k):
+        if k.__class__ is slice:
+            return tuple(self._a[:30][k])
+        return self._a[:30][k]
+
+    def __iter__(self):
+        return iter(self._a[:30])
+
+    def __eq__(self, other) -> bool:
+        if other.__class__ is not Outputs:
+            return NotImplemented
+        return np.array_equal(self._a[:30], other._a[:30])
+
+    __hash__ = None     # type: ignore[assignment]  # mutable arrays
+
+    def __reduce__(self):
+        return _outputs_of, (np.array(self._a[:30]),)
+
+    def __repr__(self) -> str:
+        return 'Outputs(' + ', '.join(f'{f}={r!r}' for f, r in zip(OUTPUT_FIELDS, self._a,
+                                                                 strict=False)) + ')'
+
+
+def _field(j: int) -> property:
+    def get(self) -> Array:
+        return self._a[j]
+    return property(get, doc=f'Column {j} ({COLUMNS[j]!r}, spec §3.16): an (N,) float array.')
+
+
+for _j, _name in enumerate(OUTPUT_FIELDS):
+    setattr(Outputs, _name, _field(_j))
+del _j, _name
+
+_new_object = object.__new__
+
+
+def _outputs_of(block: Array) -> Outputs:
+    """Wrap the (>= 30, N) float block ``block`` (not copied) as an :class:`Outputs`."""
+    out = _new_object(Outputs)
+    out._a = block
+    return out
 
 
 class Forces(NamedTuple):
@@ -444,40 +512,154 @@ def evaluate(params, Fz, kappa, alpha, gamma=0.0, phit=0.0, Vx=None, P=None, ome
     Outputs
         The 30 outputs of spec §3.16 as (N,) arrays (``a2`` = 2a, ``b2`` = 2b).
     """
-    plan = _plan(params, mode, preset, use_mode, side)
+    plan = _PLANS.get((id(params), mode, preset, use_mode, side))
+    if plan is None or plan.params is not params:
+        plan = _plan(params, mode, preset, use_mode, side)
     if plan.single and kernels.available():
-        cols, omega_given = (_columns(plan, Fz, kappa, alpha, gamma, phit, Vx, P, omega)
-                             or _inputs(Fz, kappa, alpha, gamma, phit, Vx, P, omega, params,
-                                        check=False))
-        return tuple.__new__(Outputs, _finish_compiled(plan, cols, omega_given, _finite))
+        # the compiled front (front.py): the input rows as they are, one compiled call;
+        # anything but float arrays and numbers fails its argument types (general path)
+        A, row = _NDARRAY, _row_of
+        n = Fz.size if Fz.__class__ is A else 1
+        if P is None or (P.sum() if P.__class__ is A else P) == 0.0:   # §3.1 column-sum rule
+            p = None
+        else:
+            p = P if P.__class__ is A else row(P)
+        if omega is None:
+            omega_given = False
+        elif omega.__class__ is A:
+            omega_given = omega.sum() != 0.0                            # §3.1 column-sum rule
+        else:                   # a number as an array; a list etc. fails the call below
+            omega = row(omega)
+            omega_given = omega.__class__ is not A or omega[0] != 0.0
+        run = plan.run1 if omega_given else plan.run0
+        if run is None or n >= kernels.PARALLEL_N:
+            run = plan.runner(bool(omega_given), n)
+        out = np.empty((n, _NCOL))
+        try:
+            rc = run(Fz if Fz.__class__ is A else row(Fz),
+                     kappa if kappa.__class__ is A else row(kappa),
+                     alpha if alpha.__class__ is A else row(alpha),
+                     gamma if gamma.__class__ is A else _zero_row(gamma),
+                     phit if phit.__class__ is A else _zero_row(phit),
+                     Vx if Vx is None or Vx.__class__ is A else row(Vx),
+                     p, omega if omega_given else None, plan.pa, out,
+                     plan.flags2 if _finite else plan.flags)
+        except (TypeError, ValueError, OverflowError):  # not float rows (lists, N-D, ...)
+            rc = 1
+        if rc == 0:
+            res = _new_object(Outputs)
+            res._a = out.T
+            return res
+        X, omega_given = _inputs(Fz, kappa, alpha, gamma, phit, Vx, P, omega, params,
+                                 check=False)
+        return _outputs_of(_front_columns(plan, X, omega_given, _finite).T)
     cols, omega_given = _inputs(Fz, kappa, alpha, gamma, phit, Vx, P, omega, params)
-    return tuple.__new__(Outputs, _finish(plan, cols, omega_given, _finite))
+    return _outputs_of(_finish(plan, cols, omega_given, _finite))
+
+
+def _row_of(v):
+    """Return a number input as an array of one value; anything else as it is."""
+    c = v.__class__
+    if c is float or c is int or c is _FLOAT64:
+        return np.array((v,), dtype=float)
+    return v
+
+
+def _zero_row(v):
+    """:func:`_row_of` for gamma and phit: None for 0 (the front's default)."""
+    c = v.__class__
+    if c is float or c is int or c is _FLOAT64:
+        return None if v == 0.0 else np.array((v,), dtype=float)
+    return v
+
+
+_FLOAT64 = np.float64
+
+
+def _parallel(plan: _Plan, mod):
+    """``front_par`` of front module ``mod`` (compiled on its first long batch), None allowed."""
+    from pac2002_ros.model.front import parallel
+
+    par = parallel(mod)
+    vx1, p1, z1 = plan.vx1, plan.p1, _ZERO1
+
+    def run(Fz, kappa, alpha, gamma, phit, Vx, p, omega, P, out, flags):
+        return par(Fz, kappa, alpha, z1 if gamma is None else gamma,
+                   z1 if phit is None else phit, vx1 if Vx is None else Vx,
+                   p1 if p is None else p, z1 if omega is None else omega, P, out, flags)
+    return run
+
+
+def _readonly(a: Array) -> Array:
+    a.flags.writeable = False
+    return a
+
+
+_ZERO1 = _readonly(np.zeros(1))     # gamma, phit, omega of 0 for front_par
+
+
+def _front_columns(plan: _Plan, X: Array, omega_given: bool, finite: bool) -> Array:
+    """Run the compiled front on the rows of the (8, N) inputs of :func:`_inputs`: (N, 34).
+
+    Raises ModelInputError naming the inputs that hold a NaN or Inf.
+    """
+    n = X.shape[1]
+    if n == 0:
+        return np.empty((0, _NCOL))
+    run = plan.runner(omega_given, n)
+    out = np.empty((n, _NCOL))
+    rc = run(*X, plan.pa, out, plan.flags2 if finite else plan.flags)
+    if rc != 0:
+        _check_finite(X)                    # raises, naming the inputs
+        raise ModelInputError(f'inputs rejected by the compiled front (code {rc})')
+    return out
 
 
 class _Plan:
     """What one (params, mode, preset, use_mode, side) resolves to, cached for repeated calls.
 
-    ``mods`` holds the compiled solver modules by ``omega_given`` (loaded on first use).
+    ``fronts`` holds the compiled front modules (front.py) by ``omega_given``, loaded on
+    first use, ``run0`` / ``run1`` their serial ``front`` (omega not given / given; None until
+    loaded); ``flags`` the front's mirror (1) and muy-rule (4) bits, ``flags2`` with the
+    clamp bit (2); ``vx1``, ``p1`` the default speed and pressure as read-only rows of one
+    value (for ``front_par``, which takes no None).
     """
 
-    __slots__ = ('M', 'flip', 'mods', 'p0', 'pa', 'params', 'single', 'vx0')
+    __slots__ = ('M', 'flags', 'flags2', 'flip', 'fronts', 'p0', 'p1', 'pa', 'params',
+                 'run0', 'run1', 'single', 'vx0', 'vx1')
 
     def __init__(self, params, M: Mode, flip: bool) -> None:
         self.params, self.M, self.flip = params, M, flip
         self.single = hasattr(params, 'FNOMIN')     # one TireParams (else one per row)
         P0 = params if self.single else params[0]
         self.vx0, self.p0 = P0.LONGVL, P0.INFLPRES
-        self.mods: dict[bool, Any] = {}
+        self.vx1 = _readonly(np.full(1, float(self.vx0)))
+        self.p1 = _readonly(np.full(1, float(self.p0)))
+        self.flags = (1 if flip else 0) | (4 if M.limits else 0)
+        self.flags2 = self.flags | 2
+        self.fronts: dict[bool, Any] = {}
         self.pa = None
+        self.run0 = self.run1 = None
 
-    def module(self, omega_given: bool):
-        """Return the compiled ``_solve`` module of this plan (loaded once, then cached)."""
-        mod = self.mods.get(omega_given)
+    def load_front(self, omega_given: bool):
+        """Return the compiled front module of this plan (loaded once, then cached)."""
+        from pac2002_ros.model import front
+
+        mod = self.fronts.get(omega_given)
         if mod is None:
             self.pa = kernels.pack(self.params)     # before the module: another thread may
-            mod = kernels.steady_kernel(self.params, self.M, omega_given)   # read both
-            self.mods[omega_given] = mod
+            mod = front.load(self.params, self.M, omega_given)              # read both
+            self.fronts[omega_given] = mod
+            if omega_given:
+                self.run1 = mod.front
+            else:
+                self.run0 = mod.front
         return mod
+
+    def runner(self, omega_given: bool, n: int):
+        """Return the front for ``n`` rows: ``front``, or ``front_par`` for a long batch."""
+        mod = self.load_front(omega_given)
+        return mod.front if n < kernels.PARALLEL_N else _parallel(self, mod)
 
 
 _PLANS: dict[tuple, _Plan] = {}
@@ -495,44 +677,6 @@ def _plan(params, mode, preset: str, use_mode, side) -> _Plan:
             _PLANS.clear()
         _PLANS[key] = plan
     return plan
-
-
-def _columns(plan: _Plan, Fz, kappa, alpha, gamma, phit, Vx, P, omega):
-    """:func:`_inputs` for the common call, unchecked; None where it could differ.
-
-    N is taken from Fz (a float or a non-empty 1-D array) and every input assigned to its row
-    as :func:`_inputs` assigns it; anything that does not fit (other lengths, N-D arrays
-    not broadcastable to the row, strings) returns None and the general :func:`_inputs`
-    handles (and reports) it.  Returns ``(X, omega_given)`` with X (7, N) when omega is not
-    given (the kernel's rows), (8, N) when it is.
-    """
-    c = Fz.__class__
-    if c is _NDARRAY:
-        if Fz.ndim != 1 or not Fz.shape[0]:
-            return None
-        n = Fz.shape[0]
-    elif c is float or c is int:
-        n = 1
-    else:
-        return None
-    try:
-        if omega is None:
-            X = np.empty((7, n))
-        else:
-            X = np.empty((8, n))
-            X[7] = omega
-        X[0] = Fz
-        X[1] = kappa
-        X[2] = alpha
-        X[3] = gamma
-        X[4] = phit
-        X[5] = plan.vx0 if Vx is None else Vx
-        X[6] = plan.p0 if P is None else P
-    except (ValueError, TypeError):
-        return None
-    if P is not None and X[6].sum() == 0.0:                             # §3.1 column-sum rule
-        X[6] = plan.p0
-    return X, omega is not None and X[7].sum() != 0.0
 
 
 def _finish(plan: _Plan, cols: Array, omega_given: bool, finite: bool) -> Array:
@@ -553,36 +697,11 @@ def _finish(plan: _Plan, cols: Array, omega_given: bool, finite: bool) -> Array:
     return out
 
 
-def _finish_compiled(plan: _Plan, cols: Array, omega_given: bool, finite: bool) -> Array:
-    """As :func:`_finish` on the compiled kernel, the post-processing in one compiled pass.
-
-    The input check runs after the kernel (which is IEEE-safe on any input): one compiled
-    call (:func:`_post_rows`) tests the inputs, applies the muy rule, E122 and the clamp.
-    """
-    rows, n = cols.shape
-    if plan.flip:
-        cols[_MIRROR_INPUTS, :] *= -1.0                                 # E10
-    mod = plan.mods.get(omega_given) or plan.module(omega_given)
-    X = cols if omega_given or rows == 7 else cols[:7]
-    out = np.empty((n, _NCOL))              # row-major: each row's outputs written at once
-    (kernels.parallel(mod) if n >= kernels.PARALLEL_N else mod.batch)(X, plan.pa, out)
-    if plan.flip:
-        out[:, _MIRROR_OUTPUTS + _MIRROR_ECHO] *= -1.0                  # E11
-    post = _post()
-    if post(cols, out, plan.M.limits, finite):
-        _check_finite(cols)                 # raises, naming the inputs
-        post(_NO_INPUTS, out, plan.M.limits, finite)    # (defensive: finish unchecked)
-    return out.T[:30]
-
-
-_NO_INPUTS = np.zeros((1, 1))
-
-
 def _inst_kya_q(F0: float, F1: float, a0: float, a1: float, K0: float) -> float:
     """E122 between two consecutive rows: dFy/dalpha, or Kya where the quotient is not finite.
 
     Plain floats: the small-N path calls it from Python, the compiled front end compiles it
-    (numba, :func:`_post`).  x/0 (±Inf or NaN in MFeval) is not finite either.
+    (front.py).  x/0 (±Inf or NaN in MFeval) is not finite either.
     """
     d = a1 - a0
     q = (F1 - F0) / d if d != 0.0 else math.inf
@@ -591,90 +710,6 @@ def _inst_kya_q(F0: float, F1: float, a0: float, a1: float, K0: float) -> float:
 
 _FY, _ALPHA_P, _KYA, _MUY, _INSTKYA = (_S[n] for n in ('Fy', 'alpha_p', 'Kya', 'muy',
                                                         'instKya'))
-
-
-def _zero_sum(a) -> float:
-    """Sum of ``a * 0`` over a flat array: 0 if every value is finite, NaN otherwise.
-
-    Compiled with reassociation only (a vectorised reduction; NaN/Inf semantics kept).
-    """
-    z = 0.0
-    for i in range(a.shape[0]):
-        z += a[i] * 0.0
-    return z
-
-
-def _post_rows(X, out, limits: bool, finite: bool) -> int:
-    """Finish the kernel's (N, 34) rows ``out`` in place: the compiled front end's pass.
-
-    Returns 1 (``out`` untouched) when the inputs X (rows, N) hold a NaN or Inf, else 0
-    after: the §3.15.6 muy rule (if ``limits``), instKya (E122, :func:`_inst_kya_q`) and,
-    if ``finite``, the last-resort clamp of :func:`_sanitize` on the 30 outputs (needed only
-    when some raw output is not finite: instKya and |muy| of finite rows are finite).  Same
-    results as the numpy steps of :func:`_finish`; one pass over the rows (compiled by
-    :func:`_post`).
-    """
-    if _zero_sum(X.reshape(X.size)) != 0.0:
-        return 1
-    n = out.shape[0]
-    z, low, nan = 0.0, 0.0, False
-    for i in range(n):
-        row = out[i]
-        z += _zero_sum(row)
-        v = row[_MUY]
-        if v != v:
-            nan = True
-        elif v < low:
-            low = v
-        if i > 0:
-            prev = out[i - 1]
-            prev[_INSTKYA] = _inst_kya_q(prev[_FY], row[_FY], prev[_ALPHA_P], row[_ALPHA_P],
-                                         prev[_KYA])
-    if n > 1:
-        out[n - 1, _INSTKYA] = out[n - 2, _INSTKYA]
-    elif n == 1:
-        out[0, _INSTKYA] = 0.0
-    if limits and low < 0.0 and not nan:    # §3.15.6: np.min(muy) < 0 (NaN: no)
-        for i in range(n):
-            out[i, _MUY] = abs(out[i, _MUY])
-    if finite and z != 0.0:                 # some raw value not finite: the clamp
-        for i in range(n):
-            for j in range(30):
-                v = out[i, j]
-                if v - v != 0.0:
-                    out[i, j] = 0.0
-    return 0
-
-
-_POST: list = []
-_POST_LOCK = threading.Lock()
-
-
-def _post():
-    """Return :func:`_post_rows` compiled (numba; one signature, nothing compiles later).
-
-    Compiled on the first compiled ``evaluate``/``mfeval`` of a process and cached on disk
-    by numba (next to this file, else numba's user cache; without a writable place it is
-    compiled per process); about 1 s the first time on a machine, milliseconds after.
-    """
-    if _POST:
-        return _POST[0]
-    with _POST_LOCK:
-        if not _POST:
-            from numba import njit
-            from numba.extending import register_jitable
-
-            register_jitable(_inst_kya_q)
-            register_jitable(fastmath={'reassoc'})(_zero_sum)
-            opts = dict(error_model='numpy', nogil=True)
-            try:
-                disp = njit(cache=True, **opts)(_post_rows)
-            except RuntimeError:        # numba: no writable cache location for this file
-                disp = njit(**opts)(_post_rows)
-            disp.compile('int64(float64[:, ::1], float64[:, ::1], boolean, boolean)')
-            disp.disable_compile()
-            _POST.append(disp)
-    return _POST[0]
 
 
 def _inst_kya(Fy: Array, alpha: Array, Kya: Array) -> Array:
@@ -714,18 +749,28 @@ def mfeval(tir_or_params, inputs, mode: int = 111, preset: str = 'mfeval') -> Ar
     plan = _plan(params, mode, preset, None, None)
     fast = plan.single and kernels.available()
     n, k = x.shape
-    rows = 8 if k == 8 or not fast else 7   # as _inputs builds it (compiled: omega if given)
-    cols = np.empty((rows, n))
+    if fast and n:                          # the compiled front on the columns as they are
+        c = x.T
+        p = c[6] if k > 6 and c[6].sum() != 0.0 else None              # §3.1 column-sum rule
+        omega_given = k == 8 and bool(c[7].sum() != 0.0)
+        run = plan.runner(omega_given, n)
+        out = np.empty((n, _NCOL))
+        rc = run(c[0], c[1], c[2], c[3], c[4], c[5], p, c[7] if omega_given else None,
+                 plan.pa, out, plan.flags2)
+        if rc == 0:
+            return out[:, :30]
+    cols = np.empty((8, n))
     for s in range(0, n, CHUNK):            # x transposed in cache-sized blocks (2.5x faster)
         cols[:k, s:s + CHUNK] = x[s:s + CHUNK].T
     if k < 7 or cols[6].sum() == 0.0:                                   # §3.1 column-sum rule
         cols[6] = plan.p0
-    if rows == 8 and k < 8:
+    if k < 8:
         cols[7] = 0.0                       # omega not given
     omega_given = k == 8 and cols[7].sum() != 0.0
-    if not fast:
-        _check_finite(cols)
-    return (_finish_compiled if fast else _finish)(plan, cols, omega_given, True).T
+    if fast:                                # a NaN or Inf (raises, naming it) or no rows
+        return _front_columns(plan, cols, omega_given, True)[:, :30]
+    _check_finite(cols)
+    return _finish(plan, cols, omega_given, True).T
 
 
 def forces(params, Fz, kappa, alpha, gamma=0.0, phit=0.0, Vx=None, omega=None, phi=None,

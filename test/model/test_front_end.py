@@ -4,7 +4,9 @@ every guarantee of the pure-Python one.
 Both paths: identical outputs (1e-12 relative) at small N and in the parallel batch, with
 scalars mixed into arrays, a mirrored side, omega and pressure given or not; bad input
 raises naming the argument; no NaN/Inf leaves; the one-pass post-processing
-(``_post_rows``, compiled on the compiled path) equals the numpy steps it replaces.
+(``front._post_out``, compiled in the front module) equals the numpy steps it replaces;
+every kind of input (numbers, lists, N-D, strided, read only) gives the pure-Python result;
+``Outputs`` keeps the tuple-like API.
 """
 
 from __future__ import annotations
@@ -18,7 +20,7 @@ import numpy as np
 import pytest
 
 from pac2002_ros.errors import ModelInputError
-from pac2002_ros.model import kernels, steady_state
+from pac2002_ros.model import front, kernels, steady_state
 from pac2002_ros.model.params import read_tir
 from pac2002_ros.model.steady_state import evaluate, mfeval
 
@@ -118,10 +120,8 @@ def test_plan_follows_the_parameter_object(params):
     assert evaluate(params, params.FNOMIN, 0.0, 0.1, Vx=20.0).Fy[0] == dry
 
 
-def _post_reference(X, out, limits, finite):
+def _post_reference(out, limits, finite):
     """The numpy steps of steady_state._finish on the (N, 34) rows (the reference)."""
-    if not np.isfinite(X).all():
-        return 1, out
     out = out.copy()
     full = out.T
     S = steady_state._S
@@ -131,17 +131,21 @@ def _post_reference(X, out, limits, finite):
                                                 full[S['Kya']])
     if finite:
         full[:30] = steady_state._sanitize(full[:30])
-    return 0, out
+    return out
+
+
+def _front_module(params):
+    plan = steady_state._plan(params, 111, 'mfeval', None, None)
+    return plan.load_front(False)
 
 
 @pytest.mark.parametrize('n', [1, 2, 5, 40])
-def test_post_rows_equals_the_numpy_steps(model_backend, n):
-    """_post_rows (compiled on the compiled path) against the numpy steps it replaces."""
+def test_post_out_equals_the_numpy_steps(model_backend, params, n):
+    """front._post_out (compiled in the front module) against the numpy steps it replaces."""
     rng = np.random.default_rng(n)
-    post = steady_state._post() if model_backend == 'compiled' else steady_state._post_rows
+    post = _front_module(params)._post_out if model_backend == 'compiled' else front._post_out
     S = steady_state._S
     for trial in range(12):
-        X = rng.uniform(-1, 1, (7, n))
         out = rng.uniform(-1e4, 1e4, (n, steady_state._NCOL))
         if trial % 3 == 0:
             out[:, S['muy']] = np.abs(out[:, S['muy']])          # no negative muy
@@ -150,63 +154,149 @@ def test_post_rows_equals_the_numpy_steps(model_backend, n):
         if trial % 4 == 2:
             out[rng.integers(n), S['muy']] = math.nan                # NaN muy: no abs
         if trial == 11:
-            X[rng.integers(7), rng.integers(n)] = math.nan
+            out[rng.integers(n), 30 + rng.integers(4)] = math.nan    # an internal: no change
         if n > 2 and trial % 2:
             out[1, S['alpha_p']] = out[0, S['alpha_p']]              # E122 fallback
         for limits in (False, True):
             for finite in (False, True):
-                want_rc, want = _post_reference(X, out, limits, finite)
+                want = _post_reference(out, limits, finite)
                 got = out.copy()
                 with np.errstate(all='ignore'):      # uncompiled: numpy scalars warn
-                    rc = post(X, got, limits, finite)
-                assert rc == want_rc
-                if rc == 0:
-                    np.testing.assert_array_equal(got[:, :30], want[:, :30])
+                    post(got, limits, finite)
+                np.testing.assert_array_equal(got[:, :30], want[:, :30])
 
 
-def test_columns_fast_path_equals_inputs(params):
-    """_columns (the compiled path's column builder) = _inputs wherever it does not decline."""
-    plan = steady_state._plan(params, 111, 'mfeval', None, None)
+def test_front_check(model_backend, params):
+    """front._front_check: 0 only for rows of n or 1 finite values (None: absent), n > 0."""
+    check = (_front_module(params)._front_check if model_backend == 'compiled'
+             else front._front_check)
     a4, a1 = np.linspace(0.1, 0.4, 4), np.array([0.3])
-    cases = [
-        (a4 * 1e4, a4, a4, a4, a4, a4, None, None),
-        (a4 * 1e4, 0.1, a4, 0, 0.0, None, np.zeros(4), None),          # P summing to 0
-        (a4 * 1e4, a4, a4, 0.0, 0.0, 10.0, 2e5, a4 * 100),               # omega given
-        (a4 * 1e4, a4, a4, 0.0, 0.0, 10.0, None, np.zeros(4)),           # omega summing to 0
-        (a4 * 1e4, a1, a4.reshape(1, 4), 0.0, 0.0, None, None, None),    # broadcastable
-        (4000.0, 0.1, 0.2, 0.0, 0.0, None, None, None),                  # one row of floats
-        (4000, True, 0.2, 0.0, 0.0, None, None, None),
-        (a4 * 1e4, [0.1, 0.2, 0.3, 0.4], a4, 0.0, 0.0, None, None, None),
-        (a4 * 1e4, a4.reshape(4, 1), a4, 0.0, 0.0, None, None, None),    # declined
-        (a4 * 1e4, np.ones(3), a4, 0.0, 0.0, None, None, None),          # declined
-        (a1 * 1e4, a4, a4, 0.0, 0.0, None, None, None),                  # declined (N from Fz)
-        (np.array([]), 0.0, 0.0, 0.0, 0.0, None, None, None),            # declined
-        ([4000.0], 0.0, 0.0, 0.0, 0.0, None, None, None),                # declined
-        (a4 * 1e4, 'x', a4, 0.0, 0.0, None, None, None),                 # declined
-    ]
-    declined = 0
-    for args in cases:
-        fast = steady_state._columns(plan, *args)
-        if fast is None:
-            declined += 1
-            continue
-        X, omega_given = fast
-        try:
-            ref, ref_given = steady_state._inputs(*args, params, check=False)
-        except ModelInputError:
-            pytest.fail(f'_columns accepted what _inputs refuses: {args}')
-        assert omega_given == ref_given
-        np.testing.assert_array_equal(X, ref[:X.shape[0]])
-        assert X.shape[0] == (8 if args[7] is not None else 7)
-    assert declined == 6
+    ok = [(4, a4, a4, a1, None, None, None, None, None), (4, a4, a1, a1, a4, a4, a4, a4, a4),
+          (1, a1, a1, a1, a1, None, a1, None, a1), (40, *(np.ones(40),) * 8)]
+    for args in ok:
+        assert check(*args) == 0
+    for args in ok:
+        for k in range(1, 9):
+            if args[k] is not None:
+                for bad in (math.nan, math.inf, -math.inf):
+                    rows = list(args)
+                    rows[k] = rows[k].copy()
+                    rows[k][-1] = bad
+                    with np.errstate(all='ignore'):     # uncompiled: numpy scalars warn
+                        assert check(*rows) == 1
+    assert check(4, a4, np.ones(3), a4, None, None, None, None, None) == 1
+    assert check(4, a4, np.ones(5), a4, None, None, None, None, None) == 1
+    assert check(4, a4, a4, a4, None, None, None, None, np.ones(2)) == 1
+    assert check(0, *(np.ones(0),) * 3, None, None, None, None, None) == 1
+
+
+A4 = np.linspace(0.1, 0.4, 4)
+CALLS = [    # (Fz, kappa, alpha, gamma, phit, Vx, P, omega), with A4 the 4 rows
+    (A4 * 1e4, A4, A4, A4, A4, A4, None, None),
+    (A4 * 1e4, 0.1, A4, 0, 0.0, None, np.zeros(4), None),           # P summing to 0
+    (A4 * 1e4, 0.1, A4, 0, 0.0, None, 0.0, None),                   # P = 0: default
+    (A4 * 1e4, A4, A4, 0.0, 0.0, 10.0, 2e5, A4 * 100),              # omega given
+    (A4 * 1e4, A4, A4, 0.0, 0.0, 10.0, None, np.zeros(4)),          # omega summing to 0
+    (A4 * 1e4, A4, A4, 0.0, 0.0, 10.0, None, 0.0),                  # omega = 0: estimated
+    (A4 * 1e4, A4, A4, 0.0, 0.0, 10.0, None, 30.0),                 # one omega for all rows
+    (A4 * 1e4, A4, A4, 0.0, 0.0, 10.0, None, [10.0, 20.0, 30.0, 40.0]),     # omega a list
+    (A4 * 1e4, A4, A4, 0.0, 0.0, 10.0, None, [10.0, -10.0, 0.0, 0.0]),     # ... summing to 0
+    (A4 * 1e4, A4, A4, 0.0, 0.0, 0.0, None, None),                  # Vx = 0 (not LONGVL)
+    (A4 * 1e4, A4, A4, 0.0, 0.0, np.zeros(4), None, None),
+    (A4 * 1e4, np.array([0.3]), A4.reshape(1, 4), 0.0, 0.0, None, None, None),  # broadcast
+    (4000.0, 0.1, 0.2, 0.0, 0.0, None, None, None),                 # one row of numbers
+    (4000, True, 0.2, np.float64(0.01), 0, 12, 210000, 40),         # ints, bool, numpy
+    (np.float64(4000.0), 0.1, np.float64(0.2), 0.0, 0.0, None, None, None),
+    (A4 * 1e4, [0.1, 0.2, 0.3, 0.4], A4, 0.0, 0.0, None, None, None),  # a list
+    (A4 * 1e4, A4.reshape(4, 1), A4, 0.0, 0.0, None, None, None),   # (4, 1)
+    ([4000.0], 0.0, 0.0, 0.0, 0.0, None, None, None),
+    (np.array(4000.0), A4, A4, 0.0, 0.0, None, None, None),         # 0-d Fz, rows elsewhere
+    (4000.0, A4, A4, 0.0, 0.0, None, None, None),                   # N from kappa
+    (A4[:1] * 1e4, A4, A4, 0.0, 0.0, None, None, None),
+    ((A4 * 1e4).astype(int), A4, A4, 0.0, 0.0, None, None, None),   # int array
+    (A4 * 1e4, A4.astype(np.float32), A4, 0.0, 0.0, None, None, None),
+    (np.broadcast_to(4000.0, (4,)), A4, A4, 0.0, 0.0, None, None, None),    # read only
+    (np.linspace(1e3, 8e3, 8)[::2], A4, np.ones((4, 3))[:, 1] * 0.1, 0.0, 0.0, None, None,
+     None),                                                           # strided
+]
+
+
+@needs_numba
+@pytest.mark.backend('python')
+def test_every_input_kind_identical(model_backend, params, identity):
+    """Numbers, lists, ints, N-D, strided and read-only rows: the compiled path (the front or
+    its general fallback) = the pure-Python path, same row count and values."""
+    for i, args in enumerate(CALLS):
+        for side in (None, 'right'):
+            ref, got = identity.both(lambda args=args, side=side: evaluate(
+                params, *args, mode=111, side=side).as_array())
+            identity.close(ref, got, f'call {i} side={side}', finite=True)
+
+
+@pytest.mark.parametrize('args', [
+    (A4 * 1e4, np.ones(3), A4, 0.0, 0.0, None, None, None),
+    (A4 * 1e4, A4, A4, 0.0, 0.0, np.ones(5), None, None),
+    (A4 * 1e4, A4, A4, 0.0, 0.0, None, None, np.ones(2)),
+    (A4 * 1e4, 'x', A4, 0.0, 0.0, None, None, None),
+    (np.array([]), 0.0, 0.0, 0.0, 0.0, None, None, None),
+])
+def test_bad_rows_raise(params, args):
+    with pytest.raises(ModelInputError, match='broadcast'):
+        evaluate(params, *args, mode=111)
 
 
 @pytest.mark.backend('compiled')
-def test_unconfirmed_input_alarm_still_finishes_the_outputs(model_backend, params, monkeypatch):
-    """If the compiled pass flags the inputs but the exact check finds nothing, the outputs
-    are still finished (instKya, clamp): defensive path of _finish_compiled."""
+def test_front_alarm_without_a_culprit_still_raises(model_backend, params, monkeypatch):
+    """If the front rejects the inputs but the exact check names nothing, evaluate raises
+    anyway (never returns unfinished outputs)."""
     monkeypatch.setattr(steady_state, '_check_finite', lambda X: None)
-    out = evaluate(params, np.array([params.FNOMIN, np.nan, params.FNOMIN]), 0.0,
-                   np.array([0.0, 0.1, 0.2]), mode=111)
-    assert np.isfinite(out.as_array()).all()
-    assert out.instKya[2] == out.instKya[1]
+    with pytest.raises(ModelInputError, match='rejected by the compiled front'):
+        evaluate(params, np.array([params.FNOMIN, np.nan, params.FNOMIN]), 0.0,
+                 np.array([0.0, 0.1, 0.2]), mode=111)
+
+
+def test_outputs_is_tuple_like(params):
+    """Outputs keeps the NamedTuple API: fields, len, index, iteration, _asdict, _replace,
+    _make, construction, equality, pickling, np.asarray / column_stack."""
+    import pickle
+
+    out = evaluate(params, np.full(3, params.FNOMIN), [0.0, 0.05, 0.1], 0.02, mode=111)
+    arr = out.as_array()
+    assert arr.shape == (3, 30)
+    assert arr.flags.c_contiguous
+    assert len(out) == 30
+    assert out._fields == steady_state.OUTPUT_FIELDS
+    assert len(out._fields) == len(steady_state.COLUMNS)
+    for k, name in enumerate(out._fields):
+        field = getattr(out, name)
+        assert field.shape == (3,)
+        assert field.dtype == np.float64
+        np.testing.assert_array_equal(field, arr[:, k])
+        np.testing.assert_array_equal(out[k], field)
+    np.testing.assert_array_equal(out[-1], out.Kxk)
+    assert isinstance(out[1:3], tuple)
+    assert len(out[1:3]) == 2
+    _Fx, Fy, *rest = out
+    np.testing.assert_array_equal(Fy, out.Fy)
+    assert len(rest) == 28
+    np.testing.assert_array_equal(np.column_stack(out), arr)
+    np.testing.assert_array_equal(np.asarray(out), arr.T)
+    assert list(out._asdict()) == list(out._fields)
+    new = out._replace(Fy=np.full(3, math.nan))
+    assert np.isnan(new.Fy).all()
+    assert not np.isnan(out.Fy).any()
+    np.testing.assert_array_equal(new.Fx, out.Fx)
+    with pytest.raises(ValueError, match='unexpected field'):
+        out._replace(nope=1.0)
+    same = steady_state.Outputs(*out)
+    assert same == out
+    assert same is not out
+    assert new != out
+    assert steady_state.Outputs._make(list(out)) == out
+    assert steady_state.Outputs(**out._asdict()) == out
+    with pytest.raises(TypeError):
+        steady_state.Outputs(*list(out)[:29])
+    assert pickle.loads(pickle.dumps(out)) == out
+    with pytest.raises(AttributeError):
+        out.Fx = out.Fy
+    assert 'Fx=array(' in repr(out)

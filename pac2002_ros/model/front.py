@@ -1,0 +1,319 @@
+"""The compiled front end of ``evaluate`` / ``mfeval``: one compiled call per evaluation.
+
+``front(Fz, kappa, alpha, gamma, phit, Vx, p, omega, P, out, flags)`` takes the eight input
+rows as they are: 1-D float arrays of N values or of one value (broadcast), any strides,
+read only; ``gamma``, ``phit``, ``Vx``, ``p`` and ``omega`` may be None (0, LONGVL, INFLPRES
+of the packed parameters ``P`` (``kernels.pack``), 0; None costs less to pass than an array).
+With the (N, 34) output rows ``out`` it, in one pass,
+
+1. checks the inputs: returns 1 (``out`` untouched) if there are no rows, an input has
+   neither N nor 1 values or holds a NaN or Inf (the caller tells which and raises);
+2. evaluates each row with the compiled Magic Formula of the mode (``kernel`` of
+   ``kernels.generate``), mirrored if ``flags & 1`` (E10 on the inputs, E11 on the outputs);
+3. finishes the outputs (:func:`_post_out`): the §3.15.6 muy rule if ``flags & 4``
+   (the mode's ``limits``), instKya (E122) and, if ``flags & 2``, the last-resort clamp;
+
+and returns 0.  ``front_par`` is the same with the rows in parallel (long batches, compiled on
+first use, :func:`parallel`); it takes no None (a parallel loop cannot read an optional
+array).  ``p`` is the pressure after the column-sum rule of spec §3.1 and ``omega`` is read
+only by the module of ``omega_given``: the caller decides both, as ``steady_state._inputs``
+does.
+
+Nothing here is an equation: the module is ``kernels.generate`` of ``steady_state._solve``
+(the formula source) plus the plain-Python templates of this file (and
+``steady_state._inst_kya_q``), compiled as they are (all inlined but the kernel); loaded,
+cached on disk and compiled eagerly through ``kernels.load`` (:class:`FrontSpec`), so a
+cached start compiles nothing.  The pure-Python path of ``steady_state`` does the same steps
+with numpy (``_finish``); the suite checks both identical (test_front_end.py).
+"""
+
+from __future__ import annotations
+
+import ast
+from dataclasses import dataclass
+import functools
+import hashlib
+import inspect
+import math
+from pathlib import Path
+import textwrap
+import threading
+from types import ModuleType
+
+from pac2002_ros.model import kernels
+from pac2002_ros.model.steady_state import (
+    _ALPHA_P,
+    _FY,
+    _INSTKYA,
+    _KYA,
+    _MIRROR_ECHO,
+    _MIRROR_OUTPUTS,
+    _MUY,
+    Solved,
+    _inst_kya_q,
+)
+
+_LOCK = threading.Lock()
+_MIRROR_OUT = _MIRROR_OUTPUTS + _MIRROR_ECHO    # negated by E11 (outputs, echoed inputs)
+_LONGVL = kernels.layout().index['LONGVL']       # defaults of Vx and p (None) in P
+_INFLPRES = kernels.layout().index['INFLPRES']
+_CONSTANTS = ('_FY', '_ALPHA_P', '_KYA', '_MUY', '_INSTKYA', '_MIRROR_OUT', '_LONGVL',
+              '_INFLPRES')                      # copied into the generated module
+_row_range = range      # the generated module binds range (front) or prange (front_par)
+
+
+def _kernel_row(P, out, i, Fz, kappa, alpha, gamma, phit, Vx, p, omega):
+    """``out[i, :] = kernel(P, Fz, ..., p[, omega])``: generated with the module (the kernel)."""
+    raise NotImplementedError('generated in the front module (front.generate)')
+
+
+# --- templates (plain Python, compiled as they are into the generated module) ----------------
+
+def _zero_sum(a):
+    """Sum of ``a * 0`` over a 1-D array: ±0 if every value is finite, NaN otherwise.
+
+    Long arrays in four partial sums (the result does not depend on the order).
+    """
+    n = a.shape[0]
+    z0 = z1 = z2 = z3 = 0.0
+    i = 0
+    if n >= 16:
+        while i + 4 <= n:
+            z0 += a[i] * 0.0
+            z1 += a[i + 1] * 0.0
+            z2 += a[i + 2] * 0.0
+            z3 += a[i + 3] * 0.0
+            i += 4
+    while i < n:
+        z0 += a[i] * 0.0
+        i += 1
+    return z0 + z1 + z2 + z3
+
+
+def _row_zero(a, n):
+    """Sum of ``a * 0`` (0 if ``a`` is finite or None), NaN if ``a`` has neither n nor 1 values."""
+    if a is None:
+        return 0.0
+    m = a.shape[0]
+    if m != n and m != 1:
+        return math.nan
+    return _zero_sum(a)
+
+
+def _front_check(n, Fz, kappa, alpha, gamma, phit, Vx, p, omega):
+    """0 if there are rows (n > 0), every input has n or 1 values and all are finite, else 1."""
+    z = (_row_zero(Fz, n) + _row_zero(kappa, n) + _row_zero(alpha, n) + _row_zero(gamma, n)
+         + _row_zero(phit, n) + _row_zero(Vx, n) + _row_zero(p, n) + _row_zero(omega, n))
+    return 0 if z == 0.0 and n > 0 else 1
+
+
+def _at(a, i, n, default):
+    """Row i of input ``a`` (its one value if it has one; ``default`` if it is None)."""
+    if a is None:
+        return default
+    if a.shape[0] == n:
+        return a[i]
+    return a[0]
+
+
+def _post_out(out, limits, finite):
+    """Finish the kernel's (N, 34) rows ``out`` in place (the numpy steps of ``_finish``).
+
+    The §3.15.6 muy rule (if ``limits``), instKya (E122, ``_inst_kya_q``) and, if
+    ``finite``, the last-resort clamp of ``steady_state._sanitize`` on the 30 outputs (needed
+    only when some raw output is not finite: instKya and |muy| of finite rows are finite).
+    """
+    n = out.shape[0]
+    z = _zero_sum(out.reshape(out.size))
+    low, nan = 0.0, False
+    for i in range(n):
+        v = out[i, _MUY]
+        if v != v:
+            nan = True
+        elif v < low:
+            low = v
+        if i > 0:
+            out[i - 1, _INSTKYA] = _inst_kya_q(out[i - 1, _FY], out[i, _FY],
+                                               out[i - 1, _ALPHA_P], out[i, _ALPHA_P],
+                                               out[i - 1, _KYA])
+    if n > 1:
+        out[n - 1, _INSTKYA] = out[n - 2, _INSTKYA]
+    elif n == 1:
+        out[0, _INSTKYA] = 0.0
+    if limits and low < 0.0 and not nan:    # §3.15.6: np.min(muy) < 0 (NaN: no)
+        for i in range(n):
+            out[i, _MUY] = abs(out[i, _MUY])
+    if finite and z != 0.0:                 # some raw value not finite: the clamp
+        for i in range(n):
+            for j in range(30):
+                v = out[i, j]
+                if v - v != 0.0:
+                    out[i, j] = 0.0
+
+
+def _front_rows(Fz, kappa, alpha, gamma, phit, Vx, p, omega, P, out, flags):
+    """Run the front (see the module docstring); ``_row_range``: range or prange."""
+    n = out.shape[0]
+    rc = _front_check(n, Fz, kappa, alpha, gamma, phit, Vx, p, omega)
+    if rc != 0:
+        return rc
+    sg = -1.0 if flags & 1 else 1.0
+    for i in _row_range(n):
+        _kernel_row(P, out, i, _at(Fz, i, n, 0.0), _at(kappa, i, n, 0.0),
+                    _at(alpha, i, n, 0.0) * sg, _at(gamma, i, n, 0.0) * sg,   # E10
+                    _at(phit, i, n, 0.0) * sg, _at(Vx, i, n, P[_LONGVL]),
+                    _at(p, i, n, P[_INFLPRES]), _at(omega, i, n, 0.0))
+        if sg < 0.0:
+            for j in _MIRROR_OUT:                                           # E11
+                out[i, j] = -out[i, j]
+    _post_out(out, flags & 4 != 0, flags & 2 != 0)
+    return 0
+
+
+# --- generation -----------------------------------------------------------------------------
+
+def _template(fn, name: str | None = None, rename: dict[str, str] | None = None) -> str:
+    """Source of template ``fn`` without annotations, renamed, names in ``rename`` replaced."""
+    tree = ast.parse(textwrap.dedent(inspect.getsource(fn)))
+    fdef = tree.body[0]
+    if not isinstance(fdef, ast.FunctionDef) or fdef.decorator_list:
+        raise kernels.specialize.SpecializeError(f'{fn.__name__}: not a plain function')
+    fdef.name = name or fdef.name
+    fdef.returns = None
+    for a in fdef.args.args:
+        a.annotation = None
+    for node in ast.walk(fdef):
+        if isinstance(node, ast.Name) and rename and node.id in rename:
+            node.id = rename[node.id]
+    return ast.unparse(fdef)
+
+
+def generate(spec: FrontSpec) -> str:
+    """Source of the front module of ``spec``: the solver module plus the front functions."""
+    solve = spec.solve
+    if solve.pick is not None or solve.inputs[:7] != kernels.SOLVE_INPUTS:
+        raise kernels.specialize.SpecializeError(f'front: unsupported solver spec {solve}')
+    omega = 'omega' in solve.inputs
+    if solve.inputs[7:] != (('omega',) if omega else ()):
+        raise kernels.specialize.SpecializeError(f'front: unsupported inputs {solve.inputs}')
+    base = kernels.generate(solve)
+    jit = f'@{kernels._JIT}'
+    inline = f"{jit}, inline='always'"      # the kernel alone is a function call
+    g = globals()
+    added = {*_CONSTANTS, '_zero_sum', '_inst_kya_q', '_kernel_row', '_row_zero', '_at',
+             '_front_check', '_post_out', 'front', 'front_par', '_nbt', '_ROW', '_OPT', 'EAGER'}
+    clash = added & _names(base)
+    if clash:
+        raise kernels.specialize.SpecializeError(f'front: names {sorted(clash)} already defined')
+    n_out = len(Solved._fields)
+    args = 'P, Fz, kappa, alpha, gamma, phit, Vx, p' + (', omega' if omega else '')
+    stores = [f'    out[i, {j}] = r[{j}]' for j in range(n_out)]
+    lines = [
+        base,
+        '',
+        '# --- the front (pac2002_ros.model.front) ---',
+        'from numba import types as _nbt',
+        '',
+        *(f'{k} = {g[k]!r}' for k in _CONSTANTS),
+        '',
+        '',
+        f'{inline})',
+        _template(_zero_sum),
+        '',
+        '',
+        f'{inline})',
+        _template(_inst_kya_q),
+        '',
+        '',
+        f'{inline})',
+        'def _kernel_row(P, out, i, Fz, kappa, alpha, gamma, phit, Vx, p, omega):',
+        f'    r = kernel({args})',
+        *stores,
+        '',
+        '',
+        f'{inline})',
+        _template(_row_zero),
+        '',
+        '',
+        f'{inline})',
+        _template(_front_check),
+        '',
+        '',
+        f'{inline})',
+        _template(_at),
+        '',
+        '',
+        f'{inline})',
+        _template(_post_out),
+        '',
+        '',
+        f'{jit})',
+        _template(_front_rows, 'front', {'_row_range': 'range'}),
+        '',
+        '',
+        f'{jit}, parallel=True)',
+        _template(_front_rows, 'front_par', {'_row_range': 'prange'}),
+        '',
+        '',
+        "_ROW = _nbt.Array(_nbt.float64, 1, 'A', readonly=True)",
+        '_OPT = _nbt.Optional(_ROW)',
+        "SIGNATURES['front'] = (_ROW,) * 3 + (_OPT,) * 5 + (_nbt.float64[::1], "
+        '_nbt.float64[:, ::1], _nbt.int64)',
+        "SIGNATURES['front_par'] = (_ROW,) * 8 + SIGNATURES['front'][8:]   # no None (parfor)",
+        "EAGER = ('front',)",
+        '',
+    ]
+    return '\n'.join(lines)
+
+
+def _names(source: str) -> set[str]:
+    """Names bound at the top level of module ``source``."""
+    out: set[str] = set()
+    for node in ast.parse(source).body:
+        if isinstance(node, (ast.FunctionDef, ast.ClassDef)):
+            out.add(node.name)
+        elif isinstance(node, ast.Assign):
+            out |= {t.id for t in node.targets if isinstance(t, ast.Name)}
+        elif isinstance(node, (ast.Import, ast.ImportFrom)):
+            out |= {(a.asname or a.name).split('.')[0] for a in node.names}
+    return out
+
+
+@dataclass(frozen=True)
+class FrontSpec:
+    """What one front module is generated from: the solver spec (mode, omega given, structure)."""
+
+    solve: kernels.KernelSpec
+    eager = ('front',)      # what kernels.load compiles (the module's EAGER)
+
+    def source(self) -> str:
+        """Return the generated module (kernels.load writes, imports and compiles it)."""
+        return generate(self)
+
+    def digest(self) -> str:
+        """Hash of the template sources (part of the disk-cache key)."""
+        return _sources_digest()
+
+
+@functools.lru_cache(maxsize=1)
+def _sources_digest() -> str:
+    h = hashlib.sha256()
+    for name in ('front.py', 'steady_state.py'):
+        h.update((Path(__file__).parent / name).read_bytes())
+    return h.hexdigest()
+
+
+def load(P, M, omega_given: bool) -> ModuleType:
+    """Return the front module for tyre ``P`` (its structure) and mode ``M`` (loaded once)."""
+    return kernels.load(FrontSpec(kernels.solve_spec(P, M, omega_given, False)))
+
+
+def parallel(mod: ModuleType):
+    """Return ``front_par`` of a loaded front module, compiled (or loaded) on first use."""
+    disp = mod.front_par
+    if not disp.signatures:
+        with _LOCK:
+            if not disp.signatures:
+                disp.compile(mod.SIGNATURES['front_par'])
+                disp.disable_compile()
+    return disp
