@@ -6,8 +6,8 @@ read only; ``gamma``, ``phit``, ``Vx``, ``p`` and ``omega`` may be None (0, LONG
 of the packed parameters ``P`` (``kernels.pack``), 0; None costs less to pass than an array).
 With the (N, 34) output rows ``out`` it, in one pass,
 
-1. checks the inputs: returns 1 (``out`` untouched) if there are no rows, an input has
-   neither N nor 1 values or holds a NaN or Inf (the caller tells which and raises);
+1. checks the inputs: returns 1 if there are no rows, an input has neither N nor 1 values
+   or holds a NaN or Inf (``out`` is then garbage; the caller tells which and raises);
 2. evaluates each row with the compiled Magic Formula of the mode (``kernel`` of
    ``kernels.generate``), mirrored if ``flags & 1`` (E10 on the inputs, E11 on the outputs);
 3. finishes the outputs (:func:`_post_out`): the §3.15.6 muy rule if ``flags & 4``
@@ -34,7 +34,6 @@ from dataclasses import dataclass
 import functools
 import hashlib
 import inspect
-import math
 from pathlib import Path
 import textwrap
 import threading
@@ -69,42 +68,21 @@ def _kernel_row(P, out, i, Fz, kappa, alpha, gamma, phit, Vx, p, omega):
 
 # --- templates (plain Python, compiled as they are into the generated module) ----------------
 
-def _zero_sum(a):
-    """Sum of ``a * 0`` over a 1-D array: ±0 if every value is finite, NaN otherwise.
-
-    Long arrays in four partial sums (the result does not depend on the order).
-    """
-    n = a.shape[0]
-    z0 = z1 = z2 = z3 = 0.0
-    i = 0
-    if n >= 16:
-        while i + 4 <= n:
-            z0 += a[i] * 0.0
-            z1 += a[i + 1] * 0.0
-            z2 += a[i + 2] * 0.0
-            z3 += a[i + 3] * 0.0
-            i += 4
-    while i < n:
-        z0 += a[i] * 0.0
-        i += 1
-    return z0 + z1 + z2 + z3
-
-
-def _row_zero(a, n):
-    """Sum of ``a * 0`` (0 if ``a`` is finite or None), NaN if ``a`` has neither n nor 1 values."""
-    if a is None:
-        return 0.0
-    m = a.shape[0]
-    if m != n and m != 1:
-        return math.nan
-    return _zero_sum(a)
+def _bad_len(a, n):
+    """Whether input ``a`` has neither n nor 1 values (None: absent, never bad)."""
+    return a is not None and a.shape[0] != n and a.shape[0] != 1
 
 
 def _front_check(n, Fz, kappa, alpha, gamma, phit, Vx, p, omega):
-    """0 if there are rows (n > 0), every input has n or 1 values and all are finite, else 1."""
-    z = (_row_zero(Fz, n) + _row_zero(kappa, n) + _row_zero(alpha, n) + _row_zero(gamma, n)
-         + _row_zero(phit, n) + _row_zero(Vx, n) + _row_zero(p, n) + _row_zero(omega, n))
-    return 0 if z == 0.0 and n > 0 else 1
+    """0 if there are rows (n > 0) and every input has n or 1 values, else 1.
+
+    Lengths only: :func:`_front_rows` tests the values as it reads them.
+    """
+    if (n == 0 or _bad_len(Fz, n) or _bad_len(kappa, n) or _bad_len(alpha, n)
+            or _bad_len(gamma, n) or _bad_len(phit, n) or _bad_len(Vx, n) or _bad_len(p, n)
+            or _bad_len(omega, n)):
+        return 1
+    return 0
 
 
 def _at(a, i, n, default):
@@ -116,15 +94,15 @@ def _at(a, i, n, default):
     return a[0]
 
 
-def _post_out(out, limits, finite):
+def _post_out(out, limits, finite, z):
     """Finish the kernel's (N, 34) rows ``out`` in place (the numpy steps of ``_finish``).
 
     The §3.15.6 muy rule (if ``limits``), instKya (E122, ``_inst_kya_q``) and, if
     ``finite``, the last-resort clamp of ``steady_state._sanitize`` on the 30 outputs (needed
     only when some raw output is not finite: instKya and |muy| of finite rows are finite).
+    ``z``: the sum of the raw outputs times 0 (0 when all are finite, else NaN).
     """
     n = out.shape[0]
-    z = _zero_sum(out.reshape(out.size))
     low, nan = 0.0, False
     for i in range(n):
         v = out[i, _MUY]
@@ -154,20 +132,33 @@ def _post_out(out, limits, finite):
 def _front_rows(Fz, kappa, alpha, gamma, phit, Vx, p, omega, P, out, flags):
     """Run the front (see the module docstring); ``_row_range``: range or prange."""
     n = out.shape[0]
-    rc = _front_check(n, Fz, kappa, alpha, gamma, phit, Vx, p, omega)
-    if rc != 0:
-        return rc
+    if _front_check(n, Fz, kappa, alpha, gamma, phit, Vx, p, omega) != 0:
+        return 1
     sg = -1.0 if flags & 1 else 1.0
+    z_in = 0.0                  # inputs times 0: NaN if one is not finite
+    z_out = 0.0                 # raw outputs times 0 (_kernel_row)
     for i in _row_range(n):
-        _kernel_row(P, out, i, _at(Fz, i, n, 0.0), _at(kappa, i, n, 0.0),
-                    _at(alpha, i, n, 0.0) * sg, _at(gamma, i, n, 0.0) * sg,   # E10
-                    _at(phit, i, n, 0.0) * sg, _at(Vx, i, n, P[_LONGVL]),
-                    _at(p, i, n, P[_INFLPRES]), _at(omega, i, n, 0.0))
+        fz, k, a = _at(Fz, i, n, 0.0), _at(kappa, i, n, 0.0), _at(alpha, i, n, 0.0)
+        g, pt, vx = _at(gamma, i, n, 0.0), _at(phit, i, n, 0.0), _at(Vx, i, n, P[_LONGVL])
+        pp, om = _at(p, i, n, P[_INFLPRES]), _at(omega, i, n, 0.0)
+        z_in += ((fz * 0.0 + k * 0.0) + (a * 0.0 + g * 0.0)) + ((pt * 0.0 + vx * 0.0)
+                                                               + (pp * 0.0 + om * 0.0))
+        z_out += _kernel_row(P, out, i, fz, k, a * sg, g * sg, pt * sg, vx, pp, om)   # E10
         if sg < 0.0:
             for j in _MIRROR_OUT:                                           # E11
                 out[i, j] = -out[i, j]
-    _post_out(out, flags & 4 != 0, flags & 2 != 0)
+    if z_in != 0.0:
+        return 1
+    _post_out(out, flags & 4 != 0, flags & 2 != 0, z_out)
     return 0
+
+
+def _tree_sum(terms: list[str]) -> str:
+    """Source of the sum of ``terms`` as a balanced tree (independent additions)."""
+    if len(terms) == 1:
+        return terms[0]
+    h = len(terms) // 2
+    return f'({_tree_sum(terms[:h])} + {_tree_sum(terms[h:])})'
 
 
 # --- generation -----------------------------------------------------------------------------
@@ -200,7 +191,7 @@ def generate(spec: FrontSpec) -> str:
     jit = f'@{kernels._JIT}'
     inline = f"{jit}, inline='always'"      # the kernel alone is a function call
     g = globals()
-    added = {*_CONSTANTS, '_zero_sum', '_inst_kya_q', '_kernel_row', '_row_zero', '_at',
+    added = {*_CONSTANTS, '_inst_kya_q', '_kernel_row', '_bad_len', '_at',
              '_front_check', '_post_out', 'front', 'front_par', '_nbt', '_ROW', '_OPT', 'EAGER'}
     clash = added & _names(base)
     if clash:
@@ -218,21 +209,20 @@ def generate(spec: FrontSpec) -> str:
         '',
         '',
         f'{inline})',
-        _template(_zero_sum),
-        '',
-        '',
-        f'{inline})',
         _template(_inst_kya_q),
         '',
         '',
         f'{inline})',
         'def _kernel_row(P, out, i, Fz, kappa, alpha, gamma, phit, Vx, p, omega):',
+        '    """out[i] = kernel(...); returns the sum of the outputs times 0 (NaN: one is not',
+        '    finite)."""',
         f'    r = kernel({args})',
         *stores,
+        f'    return {_tree_sum([f"r[{j}] * 0.0" for j in range(n_out)])}',
         '',
         '',
         f'{inline})',
-        _template(_row_zero),
+        _template(_bad_len),
         '',
         '',
         f'{inline})',

@@ -161,13 +161,15 @@ def test_post_out_equals_the_numpy_steps(model_backend, params, n):
             for finite in (False, True):
                 want = _post_reference(out, limits, finite)
                 got = out.copy()
+                z = 0.0 if np.isfinite(out).all() else math.nan
                 with np.errstate(all='ignore'):      # uncompiled: numpy scalars warn
-                    post(got, limits, finite)
+                    post(got, limits, finite, z)
                 np.testing.assert_array_equal(got[:, :30], want[:, :30])
 
 
 def test_front_check(model_backend, params):
-    """front._front_check: 0 only for rows of n or 1 finite values (None: absent), n > 0."""
+    """front._front_check: 0 only for n > 0 rows and inputs of n or 1 values (None: absent);
+    the values are tested in the row loop (test_non_finite_input_names_the_argument)."""
     check = (_front_module(params)._front_check if model_backend == 'compiled'
              else front._front_check)
     a4, a1 = np.linspace(0.1, 0.4, 4), np.array([0.3])
@@ -175,18 +177,11 @@ def test_front_check(model_backend, params):
           (1, a1, a1, a1, a1, None, a1, None, a1), (40, *(np.ones(40),) * 8)]
     for args in ok:
         assert check(*args) == 0
-    for args in ok:
         for k in range(1, 9):
-            if args[k] is not None:
-                for bad in (math.nan, math.inf, -math.inf):
-                    rows = list(args)
-                    rows[k] = rows[k].copy()
-                    rows[k][-1] = bad
-                    with np.errstate(all='ignore'):     # uncompiled: numpy scalars warn
-                        assert check(*rows) == 1
-    assert check(4, a4, np.ones(3), a4, None, None, None, None, None) == 1
-    assert check(4, a4, np.ones(5), a4, None, None, None, None, None) == 1
-    assert check(4, a4, a4, a4, None, None, None, None, np.ones(2)) == 1
+            for bad in (np.ones(0), np.ones(args[0] + 1), np.ones(2 if args[0] != 2 else 3)):
+                rows = list(args)
+                rows[k] = bad
+                assert check(*rows) == 1
     assert check(0, *(np.ones(0),) * 3, None, None, None, None, None) == 1
 
 
