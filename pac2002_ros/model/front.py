@@ -4,7 +4,8 @@
 rows as they are: 1-D float arrays of N values or of one value (broadcast), any strides,
 read only; ``gamma``, ``phit``, ``Vx``, ``p`` and ``omega`` may be None (0, LONGVL, INFLPRES
 of the packed parameters ``P`` (``kernels.pack``), 0; None costs less to pass than an array).
-With the (N, 34) output rows ``out`` it, in one pass,
+Into the (34, N) outputs ``out`` (one C-contiguous row per output: each field of
+``steady_state.Outputs`` is a contiguous array) it, in one pass,
 
 1. checks the inputs: returns 1 if there are no rows, an input has neither N nor 1 values
    or holds a NaN or Inf (``out`` is then garbage; the caller tells which and raises);
@@ -62,7 +63,7 @@ _row_range = range      # the generated module binds range (front) or prange (fr
 
 
 def _kernel_row(P, out, i, Fz, kappa, alpha, gamma, phit, Vx, p, omega):
-    """``out[i, :] = kernel(P, Fz, ..., p[, omega])``: generated with the module (the kernel)."""
+    """``out[:, i] = kernel(P, Fz, ..., p[, omega])``: generated with the module (the kernel)."""
     raise NotImplementedError('generated in the front module (front.generate)')
 
 
@@ -95,43 +96,43 @@ def _at(a, i, n, default):
 
 
 def _post_out(out, limits, finite, z):
-    """Finish the kernel's (N, 34) rows ``out`` in place (the numpy steps of ``_finish``).
+    """Finish the kernel's (34, N) outputs ``out`` in place (the numpy steps of ``_finish``).
 
     The §3.15.6 muy rule (if ``limits``), instKya (E122, ``_inst_kya_q``) and, if
     ``finite``, the last-resort clamp of ``steady_state._sanitize`` on the 30 outputs (needed
     only when some raw output is not finite: instKya and |muy| of finite rows are finite).
     ``z``: the sum of the raw outputs times 0 (0 when all are finite, else NaN).
     """
-    n = out.shape[0]
+    n = out.shape[1]
     low, nan = 0.0, False
     for i in range(n):
-        v = out[i, _MUY]
+        v = out[_MUY, i]
         if v != v:
             nan = True
         elif v < low:
             low = v
         if i > 0:
-            out[i - 1, _INSTKYA] = _inst_kya_q(out[i - 1, _FY], out[i, _FY],
-                                               out[i - 1, _ALPHA_P], out[i, _ALPHA_P],
-                                               out[i - 1, _KYA])
+            out[_INSTKYA, i - 1] = _inst_kya_q(out[_FY, i - 1], out[_FY, i],
+                                               out[_ALPHA_P, i - 1], out[_ALPHA_P, i],
+                                               out[_KYA, i - 1])
     if n > 1:
-        out[n - 1, _INSTKYA] = out[n - 2, _INSTKYA]
+        out[_INSTKYA, n - 1] = out[_INSTKYA, n - 2]
     elif n == 1:
-        out[0, _INSTKYA] = 0.0
+        out[_INSTKYA, 0] = 0.0
     if limits and low < 0.0 and not nan:    # §3.15.6: np.min(muy) < 0 (NaN: no)
         for i in range(n):
-            out[i, _MUY] = abs(out[i, _MUY])
+            out[_MUY, i] = abs(out[_MUY, i])
     if finite and z != 0.0:                 # some raw value not finite: the clamp
-        for i in range(n):
-            for j in range(30):
-                v = out[i, j]
+        for j in range(30):
+            for i in range(n):
+                v = out[j, i]
                 if v - v != 0.0:
-                    out[i, j] = 0.0
+                    out[j, i] = 0.0
 
 
 def _front_rows(Fz, kappa, alpha, gamma, phit, Vx, p, omega, P, out, flags):
     """Run the front (see the module docstring); ``_row_range``: range or prange."""
-    n = out.shape[0]
+    n = out.shape[1]
     if _front_check(n, Fz, kappa, alpha, gamma, phit, Vx, p, omega) != 0:
         return 1
     sg = -1.0 if flags & 1 else 1.0
@@ -146,7 +147,7 @@ def _front_rows(Fz, kappa, alpha, gamma, phit, Vx, p, omega, P, out, flags):
         z_out += _kernel_row(P, out, i, fz, k, a * sg, g * sg, pt * sg, vx, pp, om)   # E10
         if sg < 0.0:
             for j in _MIRROR_OUT:                                           # E11
-                out[i, j] = -out[i, j]
+                out[j, i] = -out[j, i]
     if z_in != 0.0:
         return 1
     _post_out(out, flags & 4 != 0, flags & 2 != 0, z_out)
@@ -198,7 +199,7 @@ def generate(spec: FrontSpec) -> str:
         raise kernels.specialize.SpecializeError(f'front: names {sorted(clash)} already defined')
     n_out = len(Solved._fields)
     args = 'P, Fz, kappa, alpha, gamma, phit, Vx, p' + (', omega' if omega else '')
-    stores = [f'    out[i, {j}] = r[{j}]' for j in range(n_out)]
+    stores = [f'    out[{j}, i] = r[{j}]' for j in range(n_out)]
     lines = [
         base,
         '',
@@ -214,7 +215,7 @@ def generate(spec: FrontSpec) -> str:
         '',
         f'{inline})',
         'def _kernel_row(P, out, i, Fz, kappa, alpha, gamma, phit, Vx, p, omega):',
-        '    """out[i] = kernel(...); returns the sum of the outputs times 0 (NaN: one is not',
+        '    """out[:, i] = kernel(...); returns the sum of the outputs times 0 (NaN: one is not',
         '    finite)."""',
         f'    r = kernel({args})',
         *stores,

@@ -51,9 +51,10 @@ OUTPUT_FIELDS = ('Fx', 'Fy', 'Fz', 'Mx', 'My', 'Mz', 'kappa', 'alpha', 'gamma', 
 class Outputs:
     """The 30 steady-state outputs (spec §3.16) of N rows; ISO-W, SI units.
 
-    Each field (``out.Fx``, ``out[k]``, iteration, unpacking) is an (N,) float array: a view
-    of row k of the (30, N) block of the evaluation (``as_array().T`` holds the same values),
-    made when the field is read, so one ``evaluate`` builds one array and no 30 field objects.
+    Each field (``out.Fx``, ``out[k]``, iteration, unpacking) is a contiguous (N,) float
+    array: a view of row k of the (30, N) block of the evaluation (``as_array().T`` holds the
+    same values), made when the field is read, so one ``evaluate`` builds one array and no 30
+    field objects.
     Fields are in MFeval column order (``COLUMNS``); the names are :data:`OUTPUT_FIELDS`.
 
     Tuple-like, as the NamedTuple it replaces: ``len`` (30), ``out[k]`` (a slice gives a
@@ -534,7 +535,7 @@ def evaluate(params, Fz, kappa, alpha, gamma=0.0, phit=0.0, Vx=None, P=None, ome
         run = plan.run1 if omega_given else plan.run0
         if run is None or n >= kernels.PARALLEL_N:
             run = plan.runner(bool(omega_given), n)
-        out = np.empty((n, _NCOL))
+        out = np.empty((_NCOL, n))
         try:
             rc = run(Fz if Fz.__class__ is A else row(Fz),
                      kappa if kappa.__class__ is A else row(kappa),
@@ -548,13 +549,13 @@ def evaluate(params, Fz, kappa, alpha, gamma=0.0, phit=0.0, Vx=None, P=None, ome
             rc = 1
         if rc == 0:
             res = _new_object(Outputs)
-            res._a = out.T
+            res._a = out
             return res
         X, omega_given = _inputs(Fz, kappa, alpha, gamma, phit, Vx, P, omega, params,
                                  check=False)
-        return _outputs_of(_front_columns(plan, X, omega_given, _finite).T)
+        return _outputs_of(_front_columns(plan, X, omega_given, _finite))
     cols, omega_given = _inputs(Fz, kappa, alpha, gamma, phit, Vx, P, omega, params)
-    return _outputs_of(_finish(plan, cols, omega_given, _finite))
+    return _outputs_of(np.ascontiguousarray(_finish(plan, cols, omega_given, _finite)))
 
 
 def _row_of(v):
@@ -599,15 +600,15 @@ _ZERO1 = _readonly(np.zeros(1))     # gamma, phit, omega of 0 for front_par
 
 
 def _front_columns(plan: _Plan, X: Array, omega_given: bool, finite: bool) -> Array:
-    """Run the compiled front on the rows of the (8, N) inputs of :func:`_inputs`: (N, 34).
+    """Run the compiled front on the rows of the (8, N) inputs of :func:`_inputs`: (34, N).
 
     Raises ModelInputError naming the inputs that hold a NaN or Inf.
     """
     n = X.shape[1]
     if n == 0:
-        return np.empty((0, _NCOL))
+        return np.empty((_NCOL, 0))
     run = plan.runner(omega_given, n)
-    out = np.empty((n, _NCOL))
+    out = np.empty((_NCOL, n))
     rc = run(*X, plan.pa, out, plan.flags2 if finite else plan.flags)
     if rc != 0:
         _check_finite(X)                    # raises, naming the inputs
@@ -754,11 +755,11 @@ def mfeval(tir_or_params, inputs, mode: int = 111, preset: str = 'mfeval') -> Ar
         p = c[6] if k > 6 and c[6].sum() != 0.0 else None              # §3.1 column-sum rule
         omega_given = k == 8 and bool(c[7].sum() != 0.0)
         run = plan.runner(omega_given, n)
-        out = np.empty((n, _NCOL))
+        out = np.empty((_NCOL, n))
         rc = run(c[0], c[1], c[2], c[3], c[4], c[5], p, c[7] if omega_given else None,
                  plan.pa, out, plan.flags2)
         if rc == 0:
-            return out[:, :30]
+            return out[:30].T
     cols = np.empty((8, n))
     for s in range(0, n, CHUNK):            # x transposed in cache-sized blocks (2.5x faster)
         cols[:k, s:s + CHUNK] = x[s:s + CHUNK].T
@@ -768,7 +769,7 @@ def mfeval(tir_or_params, inputs, mode: int = 111, preset: str = 'mfeval') -> Ar
         cols[7] = 0.0                       # omega not given
     omega_given = k == 8 and cols[7].sum() != 0.0
     if fast:                                # a NaN or Inf (raises, naming it) or no rows
-        return _front_columns(plan, cols, omega_given, True)[:, :30]
+        return _front_columns(plan, cols, omega_given, True)[:30].T
     _check_finite(cols)
     return _finish(plan, cols, omega_given, True).T
 

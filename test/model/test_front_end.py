@@ -121,9 +121,8 @@ def test_plan_follows_the_parameter_object(params):
 
 
 def _post_reference(out, limits, finite):
-    """The numpy steps of steady_state._finish on the (N, 34) rows (the reference)."""
-    out = out.copy()
-    full = out.T
+    """The numpy steps of steady_state._finish on the (34, N) outputs (the reference)."""
+    full = out.copy()
     S = steady_state._S
     if limits and full[S['muy']].min() < 0.0:
         full[S['muy']] = np.abs(full[S['muy']])
@@ -131,7 +130,7 @@ def _post_reference(out, limits, finite):
                                                 full[S['Kya']])
     if finite:
         full[:30] = steady_state._sanitize(full[:30])
-    return out
+    return full
 
 
 def _front_module(params):
@@ -146,17 +145,17 @@ def test_post_out_equals_the_numpy_steps(model_backend, params, n):
     post = _front_module(params)._post_out if model_backend == 'compiled' else front._post_out
     S = steady_state._S
     for trial in range(12):
-        out = rng.uniform(-1e4, 1e4, (n, steady_state._NCOL))
+        out = rng.uniform(-1e4, 1e4, (steady_state._NCOL, n))
         if trial % 3 == 0:
-            out[:, S['muy']] = np.abs(out[:, S['muy']])          # no negative muy
+            out[S['muy']] = np.abs(out[S['muy']])                    # no negative muy
         if trial % 4 == 1:
-            out[rng.integers(n), rng.integers(30)] = [math.nan, math.inf, -math.inf][trial % 3]
+            out[rng.integers(30), rng.integers(n)] = [math.nan, math.inf, -math.inf][trial % 3]
         if trial % 4 == 2:
-            out[rng.integers(n), S['muy']] = math.nan                # NaN muy: no abs
+            out[S['muy'], rng.integers(n)] = math.nan                # NaN muy: no abs
         if trial == 11:
-            out[rng.integers(n), 30 + rng.integers(4)] = math.nan    # an internal: no change
+            out[30 + rng.integers(4), rng.integers(n)] = math.nan    # an internal: no change
         if n > 2 and trial % 2:
-            out[1, S['alpha_p']] = out[0, S['alpha_p']]              # E122 fallback
+            out[S['alpha_p'], 1] = out[S['alpha_p'], 0]              # E122 fallback
         for limits in (False, True):
             for finite in (False, True):
                 want = _post_reference(out, limits, finite)
@@ -164,7 +163,7 @@ def test_post_out_equals_the_numpy_steps(model_backend, params, n):
                 z = 0.0 if np.isfinite(out).all() else math.nan
                 with np.errstate(all='ignore'):      # uncompiled: numpy scalars warn
                     post(got, limits, finite, z)
-                np.testing.assert_array_equal(got[:, :30], want[:, :30])
+                np.testing.assert_array_equal(got[:30], want[:30])
 
 
 def test_front_check(model_backend, params):
@@ -266,6 +265,7 @@ def test_outputs_is_tuple_like(params):
         field = getattr(out, name)
         assert field.shape == (3,)
         assert field.dtype == np.float64
+        assert field.flags.c_contiguous
         np.testing.assert_array_equal(field, arr[:, k])
         np.testing.assert_array_equal(out[k], field)
     np.testing.assert_array_equal(out[-1], out.Kxk)
