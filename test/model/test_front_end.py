@@ -295,3 +295,40 @@ def test_outputs_is_tuple_like(params):
     with pytest.raises(AttributeError):
         out.Fx = out.Fy
     assert 'Fx=array(' in repr(out)
+
+
+def test_threads_share_plans_safely(params):
+    """Threads evaluating new tyre objects at once (plans and front modules created under
+    the race) get the single-threaded results."""
+    import threading
+
+    sizes = (1, 3, 4, 9)
+    tyres = [dataclasses.replace(params, LMUY=0.8 + 0.01 * k) for k in range(8)]
+    rng = np.random.default_rng(3)
+    rows = {n: dict(Fz=rng.uniform(0.2, 2.0, n) * params.FNOMIN, kappa=rng.uniform(-0.3, 0.3, n),
+                    alpha=rng.uniform(-0.3, 0.3, n), Vx=rng.uniform(5, 30, n)) for n in sizes}
+    calls = [(t, n, side) for t in range(len(tyres)) for n in sizes for side in (None, 'right')]
+    want = {c: evaluate(dataclasses.replace(tyres[c[0]]), mode=111, side=c[2],
+                        **rows[c[1]]).as_array() for c in calls}
+    got: dict = {}
+    errors: list = []
+    start = threading.Barrier(4)
+
+    def work(k: int) -> None:
+        try:
+            start.wait(timeout=30)
+            for c in calls[k::2] + calls[::-1]:
+                got.setdefault(c, []).append(evaluate(tyres[c[0]], mode=111, side=c[2],
+                                                      **rows[c[1]]).as_array())
+        except Exception as err:      # reported below
+            errors.append(err)
+
+    threads = [threading.Thread(target=work, args=(k,)) for k in range(4)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join(timeout=120)
+    assert not errors
+    for c, results in got.items():
+        for r in results:
+            np.testing.assert_array_equal(r, want[c])
