@@ -103,7 +103,12 @@ class Outputs:
         return self._a[:30].T.copy()
 
     def __array__(self, dtype=None, copy=None) -> np.ndarray:
-        return np.array(self._a[:30], dtype=dtype)
+        block = self._a[:30]
+        if copy is False:           # numpy 2: a view or an error
+            if dtype is not None and np.dtype(dtype) != block.dtype:
+                raise ValueError(f'Outputs are float64, cannot view them as {dtype}')
+            return block
+        return np.array(block, dtype=dtype)
 
     def __len__(self) -> int:
         return 30

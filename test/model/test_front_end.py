@@ -332,3 +332,17 @@ def test_threads_share_plans_safely(params):
     for c, results in got.items():
         for r in results:
             np.testing.assert_array_equal(r, want[c])
+
+
+@needs_numba
+@pytest.mark.backend('python')
+def test_parallel_batch_mirrored_and_broadcast(model_backend, identity):
+    """front_par (long batches): mirrored, numbers broadcast, omega and P given = Python."""
+    p = read_tir(TIR / 'pac2002_235_60R16.tir')
+    n = kernels.PARALLEL_N + 3
+    rows = identity.rows(p, n, seed=11)
+    om = np.random.default_rng(12).uniform(-150, 150, n)
+    for kw in (dict(rows, side='right'), dict(rows, gamma=0.03, phit=0.0, Vx=12.0, P=2.0e5),
+               dict(rows, omega=om, side='right'), dict(rows, mode=121, use_mode=-4)):
+        ref, got = identity.both(lambda kw=kw: evaluate(p, **{'mode': 111, **kw}).as_array())
+        identity.close(ref, got, f'parallel {sorted(kw)}', finite=True)
