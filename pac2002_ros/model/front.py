@@ -40,7 +40,7 @@ import textwrap
 import threading
 from types import ModuleType
 
-from pac2002_ros.model import kernels
+from pac2002_ros.model import kernels, specialize
 from pac2002_ros.model.steady_state import (
     _ALPHA_P,
     _FY,
@@ -169,7 +169,7 @@ def _template(fn, name: str | None = None, rename: dict[str, str] | None = None)
     tree = ast.parse(textwrap.dedent(inspect.getsource(fn)))
     fdef = tree.body[0]
     if not isinstance(fdef, ast.FunctionDef) or fdef.decorator_list:
-        raise kernels.specialize.SpecializeError(f'{fn.__name__}: not a plain function')
+        raise specialize.SpecializeError(f'{fn.__name__}: not a plain function')
     fdef.name = name or fdef.name
     fdef.returns = None
     for a in fdef.args.args:
@@ -184,10 +184,10 @@ def generate(spec: FrontSpec) -> str:
     """Source of the front module of ``spec``: the solver module plus the front functions."""
     solve = spec.solve
     if solve.pick is not None or solve.inputs[:7] != kernels.SOLVE_INPUTS:
-        raise kernels.specialize.SpecializeError(f'front: unsupported solver spec {solve}')
+        raise specialize.SpecializeError(f'front: unsupported solver spec {solve}')
     omega = 'omega' in solve.inputs
     if solve.inputs[7:] != (('omega',) if omega else ()):
-        raise kernels.specialize.SpecializeError(f'front: unsupported inputs {solve.inputs}')
+        raise specialize.SpecializeError(f'front: unsupported inputs {solve.inputs}')
     base = kernels.generate(solve)
     jit = f'@{kernels._JIT}'
     inline = f"{jit}, inline='always'"      # the kernel alone is a function call
@@ -196,7 +196,7 @@ def generate(spec: FrontSpec) -> str:
              '_front_check', '_post_out', 'front', 'front_par', '_nbt', '_ROW', '_OPT', 'EAGER'}
     clash = added & _names(base)
     if clash:
-        raise kernels.specialize.SpecializeError(f'front: names {sorted(clash)} already defined')
+        raise specialize.SpecializeError(f'front: names {sorted(clash)} already defined')
     n_out = len(Solved._fields)
     args = 'P, Fz, kappa, alpha, gamma, phit, Vx, p' + (', omega' if omega else '')
     stores = [f'    out[{j}, i] = r[{j}]' for j in range(n_out)]

@@ -346,3 +346,23 @@ def test_parallel_batch_mirrored_and_broadcast(model_backend, identity):
                dict(rows, omega=om, side='right'), dict(rows, mode=121, use_mode=-4)):
         ref, got = identity.both(lambda kw=kw: evaluate(p, **{'mode': 111, **kw}).as_array())
         identity.close(ref, got, f'parallel {sorted(kw)}', finite=True)
+
+
+@pytest.mark.backend('python')
+def test_front_generator_refuses_what_it_cannot_build(model_backend, params):
+    """front.generate: only the whole solver (no pick, no phi); templates plain functions."""
+    from pac2002_ros.model.modes import Mode
+    from pac2002_ros.model.specialize import SpecializeError
+
+    M = Mode.from_code(111)
+    for spec in (kernels.solve_spec(params, M, True, False, steady_state._FORCE_IDX),
+                 kernels.solve_spec(params, M, True, True)):
+        with pytest.raises(SpecializeError, match='front: unsupported'):
+            front.generate(front.FrontSpec(spec))
+    with pytest.raises(SpecializeError, match='not a plain function'):
+        front._template(pytest.fixture(lambda: None))
+    src = front.generate(front.FrontSpec(kernels.solve_spec(params, M, False, False)))
+    assert 'def front(' in src
+    assert 'def front_par(' in src
+    assert 'prange(n)' in src
+    assert '_row_range(' not in src
