@@ -572,10 +572,12 @@ def _row_of(v):
 
 
 def _zero_row(v):
-    """:func:`_row_of` for gamma and phit: None for 0 (the front's default)."""
+    """:func:`_row_of` for gamma and phit: None for +0 (the front's default; -0.0 is kept)."""
     c = v.__class__
     if c is float or c is int or c is _FLOAT64:
-        return None if v == 0.0 else np.array((v,), dtype=float)
+        if v == 0.0 and math.copysign(1.0, v) > 0.0:
+            return None
+        return np.array((v,), dtype=float)
     return v
 
 

@@ -196,6 +196,7 @@ CALLS = [    # (Fz, kappa, alpha, gamma, phit, Vx, P, omega), with A4 the 4 rows
     (A4 * 1e4, A4, A4, 0.0, 0.0, 10.0, None, [10.0, 20.0, 30.0, 40.0]),     # omega a list
     (A4 * 1e4, A4, A4, 0.0, 0.0, 10.0, None, [10.0, -10.0, 0.0, 0.0]),     # ... summing to 0
     (A4 * 1e4, A4, A4, 0.0, 0.0, 0.0, None, None),                  # Vx = 0 (not LONGVL)
+    (A4 * 1e4, A4, A4, -0.0, -0.0, -0.0, -0.0, -0.0),               # signed zeros kept
     (A4 * 1e4, A4, A4, 0.0, 0.0, np.zeros(4), None, None),
     (A4 * 1e4, np.array([0.3]), A4.reshape(1, 4), 0.0, 0.0, None, None, None),  # broadcast
     (4000.0, 0.1, 0.2, 0.0, 0.0, None, None, None),                 # one row of numbers
@@ -225,6 +226,7 @@ def test_every_input_kind_identical(model_backend, params, identity):
             ref, got = identity.both(lambda args=args, side=side: evaluate(
                 params, *args, mode=111, side=side).as_array())
             identity.close(ref, got, f'call {i} side={side}', finite=True)
+            np.testing.assert_array_equal(np.signbit(got), np.signbit(ref))
 
 
 @pytest.mark.parametrize('args', [
