@@ -550,8 +550,8 @@ def evaluate(params, Fz, kappa, alpha, gamma=0.0, phit=0.0, Vx=None, P=None, ome
                      Vx if Vx is None or Vx.__class__ is A else row(Vx),
                      p, omega if omega_given else None, plan.pa, out,
                      plan.flags2 if _finite else plan.flags)
-        except (TypeError, ValueError, OverflowError):  # not float rows (lists, N-D, ...)
-            rc = 1
+        except Exception:       # not float rows (lists, N-D, masked, ...): numba refused them;
+            rc = 1              # the general path below runs the front on clean rows
         if rc == 0:
             res = _new_object(Outputs)
             res._a = out

@@ -211,6 +211,8 @@ CALLS = [    # (Fz, kappa, alpha, gamma, phit, Vx, P, omega), with A4 the 4 rows
     ((A4 * 1e4).astype(int), A4, A4, 0.0, 0.0, None, None, None),   # int array
     (A4 * 1e4, A4.astype(np.float32), A4, 0.0, 0.0, None, None, None),
     (np.broadcast_to(4000.0, (4,)), A4, A4, 0.0, 0.0, None, None, None),    # read only
+    (A4 * 1e4, np.ma.array(A4), A4.astype('>f8'), A4.astype(object), A4.reshape(1, 4), None,
+     None, None),                                   # masked, big-endian, object, (1, N)
     (np.linspace(1e3, 8e3, 8)[::2], A4, np.ones((4, 3))[:, 1] * 0.1, 0.0, 0.0, None, None,
      None),                                                           # strided
 ]
