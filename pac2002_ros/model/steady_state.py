@@ -7,10 +7,12 @@ for large N (backend ``NP``); both run the same formula code.
 
 With the compiled kernels (``kernels.py``, extra ``fast``) ``evaluate`` and ``mfeval`` take a
 lean path: the settings of a call (mode, mirroring, kernel, packed parameters) are resolved
-once per TireParams object and cached (``_Plan``), the inputs are copied once into the
-kernel's rows, one compiled loop evaluates the rows (parallel for long batches) and one
-compiled pass (``_post_rows``) checks the inputs and finishes the outputs.  Same results as
-the pure-Python path (tests: test_front_end.py, test_kernels.py).
+once per TireParams object and cached (``_Plan``), and one compiled call (``front.py``) reads
+the input rows where they are (no copy), checks them, evaluates the rows (in parallel for
+long batches) and finishes the outputs into one (34, N) block, which ``Outputs`` wraps
+without making its 30 field arrays until they are read.  Inputs the compiled call cannot
+take (lists, N-D, ...) go through :func:`_inputs` first.  Same results as the pure-Python
+path (tests: test_front_end.py, test_kernels.py).
 """
 
 from __future__ import annotations
