@@ -13,7 +13,8 @@ a fast and a slow (or shared) machine:
 Unit and subject are timed alternately, ``--rounds`` times each; the headline ratio is the
 median over the rounds of subject/unit timed back to back, the ratio of the minima (the least
 disturbed run of each) follows in brackets.  The batch is also timed on one thread (its CPU
-cost per row), which a loaded machine does not distort as it does the all-cores figure.
+cost per row), which a loaded machine does not distort as it does the all-cores figure, and
+on one thread ``mfeval`` is also timed against ``evaluate`` directly (paired ratio).
 
 Both backends are measured: ``python`` (pure-Python/numpy formula code) and ``compiled``
 (numba kernels, extra ``fast``).  Also the first-start and cached-start time of the compiled
@@ -194,10 +195,15 @@ def main() -> None:
         try:
             _, _, r, r_min = interleaved(nblock, args.rows, batch(params, args.rows, False),
                                          args.rows, args.repeat)
+            # mfeval against evaluate directly, back to back (the issue: no more than it)
+            _, _, rme, rme_min = interleaved(batch(params, args.rows, False), args.rows,
+                                             batch(params, args.rows, True), args.rows,
+                                             args.repeat)
         finally:
             numba.set_num_threads(threads)
         print(f'[compiled] batch mode 111, {args.rows} rows, one thread: evaluate {r:6.1f} '
-              f'({r_min:.1f}) numpy blocks per row (all cores: at best this / {threads})')
+              f'({r_min:.1f}) numpy blocks per row (all cores: at best this / {threads}); '
+              f'mfeval/evaluate timed back to back = {rme:.3f} ({rme_min:.3f})')
     kernels.set_enabled(None)
     if have_numba and not args.no_start:
         first, cached = start_times(args.tir)
