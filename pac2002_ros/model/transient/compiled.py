@@ -24,9 +24,9 @@ A step function may use: assignments (tuple unpacking), if/else, conditional exp
 arithmetic and comparisons, ``math.*``, ``abs``/``min``/``max``/``int``, ``for name in
 range(...)`` with ``break``, subscripts of its array arguments (the vertical tables),
 NamedTuple construction and field reads, calls of step functions, formula functions and
-hooks.  Anything else raises ``SpecializeError`` when the module is generated.  One module serves every tyre of a mode
-and structure (``kernels.structure``), any live scaling factor or W.mu (data), and any
-wheel count; it is compiled once per machine and cached on disk (kernels.py).
+hooks.  Anything else raises ``SpecializeError`` when the module is generated.  One module
+serves every tyre of a mode and structure (``kernels.structure``), any live scaling factor or
+W.mu (data), and any wheel count; it is compiled once per machine and cached on disk (kernels.py).
 """
 
 from __future__ import annotations
