@@ -58,6 +58,8 @@ NODE_NAME = 'tire_node'
 TOPIC_DIAGNOSTICS = '/diagnostics'
 WARN_PERIOD_S = 5.0          # throttle of the per-wheel input warnings [s] (steady time)
 _NS = 1_000_000_000
+_FOREVER = 2**63             # a clock time never reached [ns]
+_ZERO_SLIP = (0.0,) * 7
 
 __all__ = ['EXECUTORS', 'NODE_NAME', 'TireNode', 'main', 'make_executor', 'spin']
 
@@ -127,6 +129,10 @@ class TireNode(InputCallbacks, ParameterChanges, Node):
         self._liveness = Liveness(n)
         self._live = self._liveness.stepping   # per wheel: stepped (live or lifted); in place
         self._mask = [np.arange(n) == i for i in range(n)]
+        # liveness and loads are redone only when an input, the clock or a setting changed
+        # (_update_live): valid for clock times in [_live_from, _live_until]
+        self._live_from, self._live_until = 0, -1
+        self._missing: list[int] = list(range(n))   # wheels whose inputs never arrived
         self._period_ns = max(1, round(_NS / cfg.rate_hz))
         # counters: STEP_COUNTERS of stepping.py (ticks, steps, published wrench rounds,
         # unpublished steps, clamped gaps, skipped grid steps, clock jumps back), rejected
@@ -149,6 +155,8 @@ class TireNode(InputCallbacks, ParameterChanges, Node):
                 ros_io.WrenchStamped, wheel_topic(w, TOPIC_WRENCH), OUTPUT_QOS))
             self._slip_pubs.append(self.create_publisher(
                 ros_io.Float64MultiArray, wheel_topic(w, TOPIC_SLIP), OUTPUT_QOS))
+        self._send_wrench = [p.publish for p in self._wrench_pubs]   # the hot path's
+        self._send_slip = [p.publish for p in self._slip_pubs]
         self._subscribe_inputs(cfg)
         self._init_changes()   # parameter callbacks (ros_changes.py)
         self._timer = self.create_timer(self._period_ns / _NS, self._on_timer)
@@ -198,6 +206,8 @@ class TireNode(InputCallbacks, ParameterChanges, Node):
         self._steps.wrench_decimation = cfg.wrench_decimation
         self._timeout_ns = round(cfg.input_timeout * _NS)
         self._wheels.configure(self._wheel_setup(cfg))   # vertical models of changed tires
+        self._loads_each_step = self._wheels.loads_follow_forces
+        self._live_until = -1   # classify the wheels and set their loads at the next step
 
     def _commit(self, cand: NodeConfig, model: Any = None, built: NodeConfig | None = None
                 ) -> None:
@@ -253,20 +263,48 @@ class TireNode(InputCallbacks, ParameterChanges, Node):
     # ----------------------------------------------------------------- stepping
 
     def _update_live(self, now: int) -> None:
-        """Classify every wheel (liveness.py), reset those that start or stop; set Fz."""
-        cfg = self._cfg
+        """Classify every wheel (liveness.py), reset those that start or stop; set Fz.
+
+        Redone only when it can give another result: an input was accepted
+        (``WheelInputs.changed``), the clock left ``[_live_from, _live_until]`` (went back,
+        or reached the time a stepped wheel's inputs go stale) or a setting changed
+        (``_settings``). Otherwise the wheels keep their state and held loads, and only the
+        loads that follow the forces (deflection, hub wheels) are set again.
+        """
+        if self._inputs.changed or not self._live_from <= now <= self._live_until:
+            self._classify(now)
+        elif self._loads_each_step:
+            self._wheels.set_loads(self._live)
+        if self._missing:
+            self._warn_missing()
+
+    def _classify(self, now: int) -> None:
+        """Do the work of `_update_live`: liveness, resets, loads, and how long they hold."""
         twist_ns, vertical_ns, contact = self._wheels.liveness_inputs()
-        for c in self._liveness.update(now, self._timeout_ns, twist_ns, vertical_ns, contact):
+        timeout = self._timeout_ns
+        for c in self._liveness.update(now, timeout, twist_ns, vertical_ns, contact):
             if c.reset:
                 self._model.reset(self._mask[c.i])
             self._announce(c)
-        for i, state in enumerate(self._liveness.state):
-            if state == MISSING:
-                w = cfg.wheels[i]
-                need = (f'{w}/{TOPIC_ODOM}' if cfg.input[i] == 'hub'
-                        else f'{w}/{TOPIC_TWIST} and {w}/{cfg.vertical[i]}')
-                self._warn('missing', i, f'{w}: waiting for {need}; publishing a zero wrench')
         self._wheels.set_loads(self._live)   # Fz of the stepped wheels, 0 for the others
+        live = self._live
+        # a stepped wheel goes stale once now - receive time > timeout (liveness.classify);
+        # a wheel not stepped changes only with an input (or the clock going back)
+        self._live_until = min((min(twist_ns[i], vertical_ns[i]) + timeout
+                                for i in range(self._n) if live[i]),
+                               default=_FOREVER) if timeout else _FOREVER
+        self._live_from = now
+        self._missing = [i for i, st in enumerate(self._liveness.state) if st == MISSING]
+        self._inputs.changed = False
+
+    def _warn_missing(self) -> None:
+        """Warn (throttled) about every wheel whose inputs never arrived."""
+        cfg = self._cfg
+        for i in self._missing:
+            w = cfg.wheels[i]
+            need = (f'{w}/{TOPIC_ODOM}' if cfg.input[i] == 'hub'
+                    else f'{w}/{TOPIC_TWIST} and {w}/{cfg.vertical[i]}')
+            self._warn('missing', i, f'{w}: waiting for {need}; publishing a zero wrench')
 
     def _announce(self, c: Change) -> None:
         """Log a wheel's liveness change."""
@@ -286,6 +324,7 @@ class TireNode(InputCallbacks, ParameterChanges, Node):
             for i, s in enumerate(stamps):
                 if s:
                     stamps[i] = max(now, 1)
+        inp.changed = True
 
     def _on_timer(self) -> None:
         """Timer callback (executor thread): swap in a finished build, then step."""
@@ -346,28 +385,24 @@ class TireNode(InputCallbacks, ParameterChanges, Node):
     def _publish(self, stamp: int, rows: list[tuple[float, ...]]) -> None:
         """Publish one wrench (and maybe one slip) per wheel; never a non-finite number."""
         sec, nanosec = divmod(stamp, _NS)
-        cfg, out, live, pubs = self._cfg, self._out, self._live, self._wrench_pubs
-        fill = out.fill_wrench
-        dec = cfg.slip_decimation
-        slip = dec > 0 and self.stats['published'] % dec == 0
-        wheels = self._wheels
-        wheels.record(rows)   # Fx, Fy of the published step: the next loads' E116 terms
-        wrench = wheels.wrench
-        for i, r in enumerate(rows):
-            Fx, Fy, Fz, Mx, My, Mz = r[:6]
-            Rl = r[12]
-            if not live[i]:
-                v = (0.0,) * 6
-            elif (Fx + Fy + Fz + Mx + My + Mz + Rl) * 0.0 != 0.0:     # NaN or Inf somewhere
-                v = self._nonfinite(i, r[:6])
-            else:   # hub: road on wheel at the centre, fixed frame; road: at C or the centre
-                v = wrench(i, r)
-            pubs[i].publish(fill(i, sec, nanosec, *v))
-            if slip:
-                s = (*r[6:12], Rl) if live[i] else (0.0,) * 7
-                s = tuple(x if x * 0.0 == 0.0 else 0.0 for x in s)
-                self._slip_pubs[i].publish(out.fill_slip(i, s))
+        write, send = self._out.write, self._send_wrench
+        # Fx, Fy kept for the next loads' E116 terms; hub: road on wheel at the centre, fixed
+        # frame; road: at C or the centre; a wheel not stepped: zeros (wheels.py)
+        for i, v in enumerate(self._wheels.wrenches(rows, self._live)):
+            if v is None:   # NaN or Inf somewhere
+                v = self._nonfinite(i, rows[i][:6])
+            send[i](write[i](sec, nanosec, *v))
+        dec = self._cfg.slip_decimation
+        if dec > 0 and self.stats['published'] % dec == 0:
+            self._publish_slips(rows)
         self.stats['published'] += 1
+
+    def _publish_slips(self, rows: list[tuple[float, ...]]) -> None:
+        """Publish every wheel's slip vector (zeros when not stepped, non-finite -> 0)."""
+        fill, live, send = self._out.fill_slip, self._live, self._send_slip
+        for i, r in enumerate(rows):
+            s = r[6:13] if live[i] else _ZERO_SLIP   # kappa .. Rl (ros_io.SLIP_LABELS)
+            send[i](fill(i, [x if x * 0.0 == 0.0 else 0.0 for x in s]))
 
     def _model_failed(self, err: Exception) -> Any:
         """Handle a model step that raised (never seen in the tests): reset, zeros, log."""

@@ -16,7 +16,7 @@ here, once (STYLE §4 "conventions fixed at call sites"):
 """
 
 from array import array
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 from geometry_msgs.msg import TwistStamped, WrenchStamped
 import numpy as np
@@ -117,15 +117,22 @@ def slip_layout(msg: Float64MultiArray) -> None:
 class WheelOutputs:
     """Preallocated W/wrench and W/slip messages of N wheels, filled every step.
 
-    Wrenches are serialized here (struct.pack of the CDR layout, ~2 µs) and published as
-    bytes, which costs a quarter of filling and converting a WrenchStamped. The layout is
-    checked once against the middleware's own deserializer; if it does not read it back
-    exactly, message objects are published instead (``raw`` False).
+    Wrenches and slips are serialized here (struct.pack of the CDR layout, ~2 µs) and
+    published as bytes, which costs a quarter of filling and converting a message object.
+    The layouts are checked once against the middleware's own deserializer; if it does not
+    read them back exactly, message objects are published instead (``raw`` False).
 
     Parameters
     ----------
     frame_ids : Sequence[str]
         header.frame_id of each wheel's messages.
+
+    Attributes
+    ----------
+    write : list of callable
+        Per wheel ``write(sec, nanosec, Fx, Fy, Fz, Mx, My, Mz)``: :meth:`fill_wrench` of
+        that wheel without its per-call lookups (the node's hot path; rebuilt by
+        :meth:`set_frames`).
     """
 
     def __init__(self, frame_ids: Sequence[str]) -> None:
@@ -136,6 +143,12 @@ class WheelOutputs:
             s.data = array('d', [0.0] * len(SLIP_LABELS))
             w.header.stamp.sec = 0  # touch: builds the nested objects once
         self.raw = False
+        label, n = ','.join(SLIP_LABELS), len(SLIP_LABELS)
+        self._slip_pack = ros_wire.float64_array_struct(label, n).pack
+        text = label.encode('utf-8') + b'\x00'
+        # encapsulation, one dimension (label, size, stride), data_offset 0, n values
+        self._slip_head = (_CDR_LE, 1, len(text), text, n, n, 0, n)
+        self.raw_slip = self._slip_raw_ok()
         self.set_frames(frame_ids)
 
     def set_frames(self, frame_ids: Sequence[str]) -> None:
@@ -145,6 +158,24 @@ class WheelOutputs:
         self._packers = [(ros_wire.wrench_struct(f).pack, f.encode('utf-8') + b'\x00')
                          for f in frame_ids]
         self.raw = all(self._raw_ok(i, f) for i, f in enumerate(frame_ids))
+        self.write = [self._writer(i) for i in range(len(frame_ids))]
+
+    def _writer(self, i: int) -> Callable[..., WrenchStamped | bytes]:
+        """Wheel `i`'s entry of :attr:`write`."""
+        if not self.raw:
+            fill = self.fill_wrench
+
+            def write_msg(sec: int, nanosec: int, Fx: float, Fy: float, Fz: float, Mx: float,
+                          My: float, Mz: float) -> WrenchStamped:
+                return fill(i, sec, nanosec, Fx, Fy, Fz, Mx, My, Mz)
+            return write_msg
+        pack, fid = self._packers[i]
+        n = len(fid)
+
+        def write(sec: int, nanosec: int, Fx: float, Fy: float, Fz: float, Mx: float,
+                  My: float, Mz: float) -> bytes:
+            return pack(_CDR_LE, sec, nanosec, n, fid, Fx, Fy, Fz, Mx, My, Mz)
+        return write
 
     def _raw_ok(self, i: int, frame_id: str) -> bool:
         """Return True when the middleware reads our bytes back as the message they encode."""
@@ -157,6 +188,21 @@ class WheelOutputs:
         return (m.header.frame_id == frame_id and m.header.stamp.sec == 7
                 and m.header.stamp.nanosec == 123456789
                 and (f.x, f.y, f.z, t.x, t.y, t.z) == vals)
+
+    def _slip_raw_ok(self) -> bool:
+        """Return True when the middleware reads our slip bytes back exactly.
+
+        That is: as a message of :func:`slip_layout` with the values they encode.
+        """
+        vals = tuple(0.5 * k - 1.25 for k in range(len(SLIP_LABELS)))
+        ref = Float64MultiArray()
+        slip_layout(ref)
+        try:
+            m = deserialize_message(self._slip_pack(*self._slip_head, *vals),
+                                    Float64MultiArray)
+        except Exception:   # any failure: publish message objects
+            return False
+        return m.layout == ref.layout and tuple(m.data) == vals
 
     def _pack(self, i: int, sec: int, nanosec: int, *values: float) -> bytes:
         pack, fid = self._packers[i]
@@ -181,8 +227,10 @@ class WheelOutputs:
         m.z = Mz
         return w
 
-    def fill_slip(self, i: int, values: Sequence[float]) -> Float64MultiArray:
-        """Write the SLIP_LABELS values of wheel `i` into its slip message and return it."""
+    def fill_slip(self, i: int, values: Sequence[float]) -> Float64MultiArray | bytes:
+        """Wheel `i`'s slip message with the SLIP_LABELS `values`, ready to publish."""
+        if self.raw_slip:
+            return self._slip_pack(*self._slip_head, *values)
         s = self.slip[i]
         s.data = array('d', values)
         return s

@@ -2,7 +2,7 @@
 
 Pure functions over ``bytes``: no node state, no ROS import. The node subscribes raw and
 reads the few fields it needs here (~1 µs a message instead of ~15 µs for building a message
-object), and publishes its wrenches as bytes packed here.
+object), and publishes its wrenches and slips as bytes packed here.
 
 Encapsulation (OMG DDS-XTypes 1.3, 7.6.3.1.2; Fast CDR's ``EncodingAlgorithmFlag``): a 4-byte
 header ``00 kind options options``, then the body; alignment counts from the end of that
@@ -24,8 +24,9 @@ import struct
 from typing import Any, NamedTuple
 
 __all__ = [
-    'CDR_LE_HEADER', 'ENCAPSULATIONS', 'OTHER_KINDS', 'Odometry', 'pack_wrench', 'parse_float64',
-    'parse_odometry', 'parse_twist', 'parse_wrench', 'wrench_struct',
+    'CDR_LE_HEADER', 'ENCAPSULATIONS', 'OTHER_KINDS', 'Odometry', 'float64_array_struct',
+    'pack_wrench', 'parse_float64', 'parse_odometry', 'parse_twist', 'parse_wrench',
+    'wrench_struct',
 ]
 
 Fallback = Callable[[bytes], Any]
@@ -251,6 +252,21 @@ def wrench_struct(frame_id: str) -> struct.Struct:
     """
     n = len(frame_id.encode('utf-8')) + 1                          # with the NUL
     return struct.Struct(f'<4siII{n}s{-(12 + n) % 8}x6d')
+
+
+def float64_array_struct(label: str, n: int) -> struct.Struct:
+    """XCDR1 little-endian layout of a std_msgs/Float64MultiArray of `n` values, one dimension.
+
+    Fields: encapsulation header; layout.dim (uint32 count, then the one
+    MultiArrayDimension: label as a CDR string, zero padding to 4, uint32 size, uint32
+    stride); uint32 layout.data_offset; data (uint32 count, zero padding to 8, `n` doubles).
+    Packed as ``pack(CDR_LE_HEADER, 1, len(label) + 1, label + NUL, size, stride,
+    data_offset, n, *values)``.
+    """
+    m = len(label.encode('utf-8')) + 1                             # with the NUL
+    pad4 = -(8 + m) % 4
+    pad8 = -(8 + m + pad4 + 16) % 8
+    return struct.Struct(f'<4sII{m}s{pad4}xIIII{pad8}x{n}d')
 
 
 CDR_LE_HEADER = b'\x00\x01\x00\x00'   # encapsulation header of what we write

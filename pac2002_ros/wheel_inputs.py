@@ -44,6 +44,9 @@ class WheelInputs:
     values and their receive times stay). A negative load is a lifted wheel and is stored as
     0 N. Receive times are node-clock nanoseconds; 0 means "never received".
 
+    Every accepted value sets :attr:`changed` (the node's timer clears it when it has
+    classified the wheels and set their loads: no input changed, no work to redo).
+
     Parameters
     ----------
     n : int
@@ -63,6 +66,7 @@ class WheelInputs:
         self.twist_ns = [0] * n
         self.load_ns = [0] * n
         self.deflection_ns = [0] * n
+        self.changed = True          # a value was accepted since the owner last cleared it
 
     def set_twist(self, i: int, vx: float, vy: float, om: float, yr: float, now_ns: int
                   ) -> str | None:
@@ -77,6 +81,7 @@ class WheelInputs:
         self.omega[i] = om
         self.yaw_rate[i] = yr
         self.twist_ns[i] = now_ns
+        self.changed = True
         return None
 
     def set_load(self, i: int, value: float, now_ns: int) -> str | None:
@@ -87,6 +92,7 @@ class WheelInputs:
             return OUT_OF_RANGE
         self.Fz[i] = value if value > 0.0 else 0.0   # spec §1.1: negative load -> 0
         self.load_ns[i] = now_ns
+        self.changed = True
         return None
 
     def set_camber(self, i: int, value: float) -> str | None:
@@ -96,6 +102,7 @@ class WheelInputs:
         if not abs(value) < MAX_CAMBER:
             return OUT_OF_RANGE
         self.gamma[i] = value
+        self.changed = True
         return None
 
     def set_deflection(self, i: int, value: float, now_ns: int) -> str | None:
@@ -116,4 +123,5 @@ class WheelInputs:
             self.rho_dot[i] = (value - self.rho[i]) * 1e9 / gap
         self.rho[i] = value
         self.deflection_ns[i] = now_ns
+        self.changed = True
         return None

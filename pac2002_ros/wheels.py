@@ -46,6 +46,7 @@ __all__ = ['BAD_POSE', 'Rejection', 'TireWheels', 'WheelSetup', 'build_model',
 BAD_POSE = 'not finite, overflowing, or not a unit quaternion'
 
 ModelFactory = Callable[..., Any]
+_ZERO_WRENCH = (0.0,) * 6
 
 
 class Rejection(NamedTuple):
@@ -328,6 +329,7 @@ class TireWheels:
         inp.rho[i] = k.rho          # 0 when lifted: no contact, Fz = 0
         inp.rho_dot[i] = k.rho_dot
         inp.deflection_ns[i] = now_ns
+        inp.changed = True
         self._hub[i] = (k, position)
         return None
 
@@ -341,6 +343,16 @@ class TireWheels:
         src = [inp.load_ns[i] if by_load[i] else inp.deflection_ns[i] for i in r]
         contact = [(inp.Fz[i] if by_load[i] else inp.rho[i]) > 0.0 for i in r]
         return inp.twist_ns, src, contact
+
+    @property
+    def loads_follow_forces(self) -> bool:
+        """Whether some wheel's Fz changes with every step, so :meth:`set_loads` runs each step.
+
+        True with deflection and hub wheels (the vertical model's E116 terms of the last
+        recorded Fx, Fy); False when every load is held (it then changes only with an input
+        or a wheel's liveness).
+        """
+        return not all(self._by_load)
 
     # ----------------------------------------------------------------- stages 2-3: step
 
@@ -400,6 +412,46 @@ class TireWheels:
         fx, fy = self._fx, self._fy
         for i, r in enumerate(rows):
             fx[i], fy[i] = r[0], r[1]
+
+    def wrenches(self, rows: list[Sequence[float]], stepping: Sequence[bool]
+                 ) -> list[Sequence[float] | None]:
+        """:meth:`record` `rows`, then return every wheel's output wrench (:meth:`wrench`).
+
+        The node's publishing step in one call: a wheel not stepped gets a zero wrench, a
+        stepped wheel whose row has a non-finite force, moment or Rl gets None (the caller
+        publishes zeros and resets it).
+
+        Parameters
+        ----------
+        rows : list of sequence
+            A step's rows (:meth:`step_rows`).
+        stepping : sequence of bool
+            Per wheel, True when the model stepped it (live or lifted).
+
+        Returns
+        -------
+        list
+            Per wheel (Fx, Fy, Fz, Mx, My, Mz), or None.
+        """
+        self.last_rows = rows
+        fx, fy, hub, rl = self._fx, self._fy, self._hub, self._rl
+        center = self._center
+        out: list[Sequence[float] | None] = []
+        for i, r in enumerate(rows):
+            fx[i] = r[0]   # as record(): the next loads' E116 terms
+            fy[i] = r[1]
+            if not stepping[i]:
+                out.append(_ZERO_WRENCH)
+                continue
+            v = r[:6]
+            Fx, Fy, Fz, Mx, My, Mz = v
+            if (Fx + Fy + Fz + Mx + My + Mz + r[rl]) * 0.0 != 0.0:     # NaN or Inf somewhere
+                out.append(None)
+            elif hub[i] is None and not center:   # a road wheel's wrench at C: the row's
+                out.append(v)
+            else:
+                out.append(self.wrench(i, r))
+        return out
 
     def wrench(self, i: int, row: tuple[float, ...]) -> tuple[float, ...]:
         """Return the output wrench (Fx, Fy, Fz, Mx, My, Mz) of wheel `i` from its row.

@@ -239,6 +239,37 @@ def test_road_wheel_wrench_at_contact_or_centre_by_hand(tire):
         (4.0 + Rl * 200.0, 5.0 - Rl * 100.0))
 
 
+def test_wrenches_record_and_give_each_wheel_its_wrench(tire):
+    """wrenches(): the rows recorded (E116 terms, last_rows), zeros for a wheel not stepped,
+    None for a non-finite row, the row itself at C, moved for wheel_center, hub by wrench()."""
+    Rl = 0.31
+    row = (100.0, 200.0, 3000.0, 4.0, 5.0, 6.0, 0.1, 0.2, 0.0, 0.0, 0.0, 0.3, Rl)
+    bad = [(*row[:3], math.nan, *row[4:]), (*row[:12], math.inf)]
+    setup = WheelSetup((tire,) * 5, ('road',) * 5, ('load',) * 5)
+    w = TireWheels(Recorder(5), setup)
+    rows = [row, (-1.0, -2.0, *row[2:]), *bad, row]
+    got = w.wrenches(rows, [True, False, True, True, True])
+    assert got == [row[:6], (0.0,) * 6, None, None, row[:6]]
+    assert w.last_rows is rows
+    assert w._fx == [100.0, -1.0, 100.0, 100.0, 100.0]     # every row, stepped or not
+    assert w._fy == [200.0, -2.0, 200.0, 200.0, 200.0]
+    w.configure(setup._replace(output_point='wheel_center'))
+    assert w.wrenches([row] * 5, [True] * 5)[0] == pytest.approx(
+        (100.0, 200.0, 3000.0, 4.0 + Rl * 200.0, 5.0 - Rl * 100.0, 6.0), abs=1e-12)
+    h = TireWheels(Recorder(1, [row]), hub_setup(tire))
+    h.take_odom(0, (2.0, -1.0, 0.33), qz(0.6), (5.0, 0.0, 0.0), (0.0, 15.0, 0.0), 1)
+    assert h.wrenches([row], [True]) == [h.wrench(0, row)]
+
+
+def test_loads_follow_forces_only_with_deflection_or_hub_wheels(tire):
+    road = WheelSetup((tire, tire), ('road', 'road'), ('load', 'load'))
+    w = TireWheels(Recorder(2), road)
+    assert not w.loads_follow_forces
+    w.configure(road._replace(vertical=('load', 'deflection')))
+    assert w.loads_follow_forces
+    assert TireWheels(Recorder(1), hub_setup(tire)).loads_follow_forces
+
+
 # ----------------------------------------------------------------- all stages, real model
 
 def test_step_hub_equals_road_input_fed_by_hand(tire):

@@ -257,3 +257,41 @@ def test_serialized_wrench_reads_back(frame_id):
     assert (m.header.stamp.sec, m.header.stamp.nanosec) == (1_797_000_000, 999_999_999)
     f, t = m.wrench.force, m.wrench.torque
     assert (f.x, f.y, f.z, t.x, t.y, t.z) == (-1.0, 2.5, 4000.0, 0.1, -7.0, 33.0)
+
+
+def test_serialized_slip_reads_back():
+    """W/slip as bytes: the layout of slip_layout and the values, as rclpy reads them."""
+    from rclpy.serialization import deserialize_message
+    from std_msgs.msg import Float64MultiArray
+
+    out = ros_io.WheelOutputs(['fl_contact', 'fr_contact'])
+    assert out.raw_slip
+    values = (0.05, -0.02, 0.3, 0.04, -0.01, 0.33, 0.31)
+    m = deserialize_message(out.fill_slip(1, values), Float64MultiArray)
+    assert tuple(m.data) == values
+    (dim,) = m.layout.dim
+    assert (dim.label, dim.size, dim.stride) == (','.join(ros_io.SLIP_LABELS), 7, 7)
+    assert m.layout.data_offset == 0
+
+
+def test_wrench_writers_equal_fill_wrench():
+    out = ros_io.WheelOutputs(['fl_contact', 'x'])
+    args = (12, 345, 1.0, -2.0, 3.0, -4.0, 5.0, -6.0)
+    for i in range(2):
+        assert out.write[i](*args) == out.fill_wrench(i, *args)
+    out.set_frames(['a', 'bb'])
+    assert out.write[1](*args) == out.fill_wrench(1, *args)
+    assert b'bb' in out.write[1](*args)
+
+
+def test_wrench_writers_fall_back_to_message_objects():
+    from geometry_msgs.msg import WrenchStamped
+
+    out = ros_io.WheelOutputs(['fl_contact'])
+    out._raw_ok = lambda i, frame_id: False         # the middleware would not read our bytes
+    out.set_frames(['fl_wheel'])
+    assert not out.raw
+    m = out.write[0](12, 345, 1.0, -2.0, 3.0, -4.0, 5.0, -6.0)
+    assert isinstance(m, WrenchStamped)
+    assert m.header.frame_id == 'fl_wheel'
+    assert (m.header.stamp.sec, m.wrench.force.y, m.wrench.torque.z) == (12, -2.0, -6.0)
