@@ -31,11 +31,6 @@ NOT_FINITE = 'not finite'
 OUT_OF_RANGE = 'out of range'
 
 
-def _finite(*values: float) -> bool:
-    """Return True when every value is a finite float."""
-    return all(math.isfinite(v) for v in values)
-
-
 class WheelInputs:
     """Latest accepted inputs of N wheels (zero-order hold): lists of N floats.
 
@@ -71,7 +66,8 @@ class WheelInputs:
     def set_twist(self, i: int, vx: float, vy: float, om: float, yr: float, now_ns: int
                   ) -> str | None:
         """Store wheel `i`'s Vx, Vy [m/s], Ω, ψ̇ [rad/s]; return a rejection reason or None."""
-        if not _finite(vx, vy, om, yr):
+        isfinite = math.isfinite
+        if not (isfinite(vx) and isfinite(vy) and isfinite(om) and isfinite(yr)):
             return NOT_FINITE
         if abs(vx) > MAX_SPEED or abs(vy) > MAX_SPEED or abs(om) > MAX_SPIN \
                 or abs(yr) > MAX_YAW_RATE:

@@ -447,10 +447,16 @@ class CompiledStep:
         A non-finite input steps nothing and raises ModelInputError naming it.
         """
         U, n = self.U, self._n
-        if (isinstance(wheel, tuple) and len(wheel) == 6
-                and all(type(x) in _SEQ and len(x) == n for x in wheel)):
+        if isinstance(wheel, tuple) and len(wheel) == 6:
             a, b, c, d, e, f = wheel
-            try:   # one flat list: a third of the time of U[:] = wheel (node's hot path)
+            seq = _SEQ
+            ok = (type(a) in seq and type(b) in seq and type(c) in seq and type(d) in seq
+                  and type(e) in seq and type(f) in seq
+                  and len(a) == len(b) == len(c) == len(d) == len(e) == len(f) == n)
+        else:
+            ok = False
+        if ok:
+            try:   # one flat list: a third of the time of U[:] = wheel (the node's path)
                 self._flat[:] = [*a, *b, *c, *d, *e, *f]
             except (TypeError, ValueError):
                 U[:] = self._model._columns(wheel)
