@@ -71,8 +71,13 @@ def _parser() -> argparse.ArgumentParser:
                    help='measure a bare rclpy node with the same topics instead (the floor)')
     p.add_argument('--compare', action='store_true',
                    help='node, then baseline, in one run: print the issue-9 differences')
+    p.add_argument('--together', action='store_true',
+                   help='as --compare, but node and baseline run at the same time (the '
+                        'baseline in /base, fed the same messages): both see the same '
+                        'machine load')
     p.add_argument('--repeat', type=int, default=1,
-                   help='with --compare: this many node/baseline pairs, median difference')
+                   help='with --compare / --together: this many node/baseline pairs, median '
+                        'difference')
     p.add_argument('--mu-every', type=float, default=0.0,
                    help='set W.mu of every wheel every this many seconds (0: never)')
     p.add_argument('--fresh-cache', action='store_true',
@@ -81,6 +86,7 @@ def _parser() -> argparse.ArgumentParser:
                    help='sample where the node spends its time (adds overhead)')
     p.add_argument('--turn-slip', action='store_true', help='node turn_slip:=true')
     p.add_argument('--serve-baseline', action='store_true', help=argparse.SUPPRESS)
+    p.add_argument('--namespace', default='', help=argparse.SUPPRESS)
     p.add_argument('--serve-profiled', default='', help=argparse.SUPPRESS)
     return p
 
@@ -141,7 +147,7 @@ def _serve_profiled(out_path: str, node_argv: list[str]) -> int:
         Path(out_path).write_text(json.dumps({**cpu, **calls}))
 
 
-def _serve_baseline(rate_hz: float) -> int:
+def _serve_baseline(rate_hz: float, namespace: str = '') -> int:
     """Serve the --baseline child: same subscriptions, timer and publishers, no model or logic."""
     import rclpy
     from rclpy.experimental import EventsExecutor
@@ -150,7 +156,7 @@ def _serve_baseline(rate_hz: float) -> int:
     from pac2002_ros import ros_io
 
     rclpy.init()
-    node = Node('tire_node')
+    node = Node('tire_node', namespace=namespace or None)
     out = ros_io.WheelOutputs([f'{w}_contact' for w in WHEELS])
     fz = [0.0] * len(WHEELS)
     pubs = [node.create_publisher(ros_io.WrenchStamped, f'{w}/wrench', ros_io.OUTPUT_QOS)
@@ -192,10 +198,13 @@ def _env() -> dict[str, str]:
     return env
 
 
-def _start_node(args: argparse.Namespace, env: dict[str, str]) -> subprocess.Popen:
+def _start_node(args: argparse.Namespace, env: dict[str, str], namespace: str = ''
+                ) -> subprocess.Popen:
     if args.baseline:
         return subprocess.Popen([sys.executable, __file__, '--serve-baseline', '--rate-hz',
-                                 str(args.rate_hz)], env=env)
+                                 str(args.rate_hz), '--namespace', namespace], env=env)
+    if namespace:
+        raise ValueError('the tire node runs at the root namespace here')
     node_args = ['--executor', args.executor, '--ros-args', '--log-level', 'warn',
            '-p', f'wheels:=[{",".join(WHEELS)}]', '-p', f'rate_hz:={args.rate_hz}',
            '-p', f'transient_model:={args.model}', '-p', 'input_timeout:=1.0']
@@ -220,23 +229,58 @@ def main(argv: list[str] | None = None) -> int:
         return _serve_profiled(argv[i + 1], argv[argv.index('--') + 1:])
     args = _parser().parse_args(argv)
     if args.serve_baseline:
-        return _serve_baseline(args.rate_hz)
-    if args.compare:
+        return _serve_baseline(args.rate_hz, args.namespace)
+    if args.compare or args.together:
         pairs = []
-        for _ in range(max(args.repeat, 1)):     # node and baseline alternate
-            node = _measure(args)
-            base = _measure(argparse.Namespace(**{**vars(args), 'baseline': True,
-                                                  'profile': False, 'mu_every': 0.0}))
+        base_args = argparse.Namespace(**{**vars(args), 'baseline': True, 'profile': False,
+                                          'mu_every': 0.0})
+        for _ in range(max(args.repeat, 1)):
+            if args.together:                    # both at once, one feed: the same load
+                node, base = _measure_all([args, base_args])
+            else:                                # node and baseline alternate
+                node, base = _measure(args), _measure(base_args)
             pairs.append((node, base))
         return _compare(pairs)
     return _measure(args)['code']
 
 
+class _Target:
+    """One node under measurement: its child process, topic prefix and what arrived from it."""
+
+    def __init__(self, args: argparse.Namespace, child: subprocess.Popen, prefix: str) -> None:
+        self.args, self.child, self.prefix = args, child, prefix
+        self.sent: dict[float, float] = {}      # Fz value -> publish time (wheel fl)
+        self.stamps: list[int] = []             # wrench stamps of wheel fl [ns]
+        self.arrivals: list[float] = []         # their arrival times here [s]
+        self.latency: list[float] = []
+        self.seen: set[float] = set()
+        self.start_s = float('nan')
+        self.cpu = (0.0, 0.0)
+
+    def on_wrench(self, t: float, stamp: int, fz: float) -> None:
+        self.stamps.append(stamp)
+        self.arrivals.append(t)
+        if fz in self.sent and fz not in self.seen:
+            self.seen.add(fz)
+            self.latency.append(t - self.sent[fz])
+
+
 def _measure(args: argparse.Namespace) -> dict:
     """One run of the node (or baseline) against the feeder; returns the measured numbers."""
+    return _measure_all([args])[0]
+
+
+def _measure_all(runs: list[argparse.Namespace]) -> list[dict]:
+    """Run the nodes of `runs` at the same time against one feeder; their numbers, in order.
+
+    The first runs at the root namespace; a second (the baseline of ``--together``) in
+    ``/base``, fed the same messages at the same times.
+    """
     import tempfile
 
-    args.profile_out = ''
+    args = runs[0]
+    for a in runs:
+        a.profile_out = ''
     tmp = tempfile.TemporaryDirectory()
     if args.profile:
         args.profile_out = str(Path(tmp.name) / 'profile.json')
@@ -253,20 +297,18 @@ def _measure(args: argparse.Namespace) -> dict:
     from std_msgs.msg import Float64
 
     t_spawn = time.monotonic()
-    child = _start_node(args, env)
+    targets = [_Target(a, _start_node(a, env, ns), f'{ns}/' if ns else '')
+               for a, ns in zip(runs, ('', 'base'), strict=False)]
     rclpy.init()
     node = Node('bench_feeder')
-    twist_pubs = [node.create_publisher(TwistStamped, f'{w}/twist', qos_profile_sensor_data)
-                  for w in WHEELS]
-    load_pubs = [node.create_publisher(Float64, f'{w}/load', 10) for w in WHEELS]
-    camber_pubs = [node.create_publisher(Float64, f'{w}/camber', 10) for w in WHEELS]
+    pfx = [t.prefix for t in targets]
+    twist_pubs = [node.create_publisher(TwistStamped, f'{p}{w}/twist', qos_profile_sensor_data)
+                  for p in pfx for w in WHEELS]
+    load_pubs = [node.create_publisher(Float64, f'{p}{w}/load', 10) for p in pfx for w in WHEELS]
+    camber_pubs = [node.create_publisher(Float64, f'{p}{w}/camber', 10)
+                   for p in pfx for w in WHEELS]
     camber = Float64()
     camber.data = 0.01
-    sent: dict[float, float] = {}      # Fz value -> publish time (wheel fl)
-    stamps: list[int] = []             # wrench stamps of wheel fl [ns]
-    arrivals: list[float] = []         # their arrival times here [s]
-    latency: list[float] = []
-    seen: set[float] = set()
     state = {'k': 0, 'measure': False}
     twist = TwistStamped()
     twist.twist.linear.x, twist.twist.linear.y = 20.0, 0.4
@@ -286,22 +328,21 @@ def _measure(args: argparse.Namespace) -> dict:
         for p in load_pubs:
             p.publish(load)
         if state['measure']:
-            sent[fz] = t
+            for tg in targets:
+                tg.sent[fz] = t
 
-    def on_wrench(m: WrenchStamped) -> None:
-        t = time.perf_counter()
-        if 'start_s' not in state:
-            state['start_s'] = time.monotonic() - t_spawn
-        if not state['measure']:
-            return
-        stamps.append(m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec)
-        arrivals.append(t)
-        fz = m.wrench.force.z
-        if fz in sent and fz not in seen:
-            seen.add(fz)
-            latency.append(t - sent[fz])
+    def on_wrench(tg: _Target):
+        def cb(m: WrenchStamped) -> None:
+            t = time.perf_counter()
+            if tg.start_s != tg.start_s:    # NaN: the first wrench
+                tg.start_s = time.monotonic() - t_spawn
+            if state['measure']:
+                tg.on_wrench(t, m.header.stamp.sec * 1_000_000_000 + m.header.stamp.nanosec,
+                             m.wrench.force.z)
+        return cb
 
-    node.create_subscription(WrenchStamped, 'fl/wrench', on_wrench, 100)
+    for tg in targets:
+        node.create_subscription(WrenchStamped, f'{tg.prefix}fl/wrench', on_wrench(tg), 100)
     node.create_timer(1.0 / args.feed_hz, feed)
     executor = EventsExecutor()
     executor.add_node(node)
@@ -322,46 +363,57 @@ def _measure(args: argparse.Namespace) -> dict:
             mu_client.call_async(req)
             state['mu_changes'] = state.get('mu_changes', 0) + 1
         node.create_timer(args.mu_every, change_mu)
+
+    def up(tg: _Target) -> bool:
+        return (node.count_subscribers(f'{tg.prefix}fl/load') > 0
+                and node.count_publishers(f'{tg.prefix}fl/wrench') > 0)
+
     try:
         end = time.monotonic() + 120.0      # a first start may compile kernels
-        while node.count_subscribers('fl/load') == 0 or node.count_publishers('fl/wrench') == 0:
+        while not all(up(tg) for tg in targets):
             executor.spin_once(timeout_sec=0.05)
-            if time.monotonic() > end or child.poll() is not None:
+            if time.monotonic() > end or any(tg.child.poll() is not None for tg in targets):
                 print('bench: the node did not come up', file=sys.stderr)
-                return {'code': 2}
+                return [{'code': 2}] * len(targets)
         t_end = time.monotonic() + args.warmup
-        while time.monotonic() < t_end or 'start_s' not in state:
+        while time.monotonic() < t_end or any(tg.start_s != tg.start_s for tg in targets):
             if time.monotonic() > t_end + 120.0:
                 print('bench: no wrench arrived', file=sys.stderr)
-                return {'code': 2}
+                return [{'code': 2}] * len(targets)
             executor.spin_once(timeout_sec=0.05)
         state['measure'] = True
-        cpu0, wall0 = _cpu_seconds(child.pid), time.monotonic()
+        cpu0, wall0 = [_cpu_seconds(tg.child.pid) for tg in targets], time.monotonic()
         while time.monotonic() < wall0 + args.duration:
             executor.spin_once(timeout_sec=0.05)
-        cpu1, wall1 = _cpu_seconds(child.pid), time.monotonic()
+        cpu1, wall1 = [_cpu_seconds(tg.child.pid) for tg in targets], time.monotonic()
         state['measure'] = False
     finally:
-        child.terminate()
-        try:
-            child.wait(timeout=5.0)
-        except subprocess.TimeoutExpired:
-            child.kill()   # rclpy may swallow SIGTERM
-            child.wait()
+        for tg in targets:
+            tg.child.terminate()
+        for tg in targets:
+            try:
+                tg.child.wait(timeout=5.0)
+            except subprocess.TimeoutExpired:
+                tg.child.kill()   # rclpy may swallow SIGTERM
+                tg.child.wait()
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
-    res = _report(args, np.array(stamps, dtype=np.int64), np.array(arrivals),
-                  np.array(latency), 100.0 * (cpu1 - cpu0) / (wall1 - wall0))
-    res['start_s'] = state.get('start_s', float('nan'))
-    print(f'  start           {res["start_s"]:9.2f} s  (spawn -> first wrench'
-          f'{", empty kernel cache" if args.fresh_cache else ""})')
-    if args.mu_every > 0.0 and not args.baseline:
-        print(f'  W.mu changes    {state.get("mu_changes", 0):9d}  (every {args.mu_every:g} s)')
-    if args.profile:
-        _print_profile(args.profile_out, res.get('cpu', 0.0), args.rate_hz)
+    out = []
+    for tg, c0, c1 in zip(targets, cpu0, cpu1, strict=True):
+        a = tg.args
+        res = _report(a, np.array(tg.stamps, dtype=np.int64), np.array(tg.arrivals),
+                      np.array(tg.latency), 100.0 * (c1 - c0) / (wall1 - wall0))
+        res['start_s'] = tg.start_s
+        print(f'  start           {res["start_s"]:9.2f} s  (spawn -> first wrench'
+              f'{", empty kernel cache" if a.fresh_cache else ""})')
+        if a.mu_every > 0.0 and not a.baseline:
+            print(f'  W.mu changes    {state.get("mu_changes", 0):9d}  (every {a.mu_every:g} s)')
+        if a.profile:
+            _print_profile(a.profile_out, res.get('cpu', 0.0), a.rate_hz)
+        out.append(res)
     tmp.cleanup()
-    return res
+    return out
 
 
 def _print_profile(path: str, cpu_pct: float, rate_hz: float) -> None:
