@@ -24,7 +24,11 @@ compiled kernels start from an empty cache: the first start of a machine).
 prints the issue-9 targets as differences to that baseline: node CPU - baseline CPU <= 8 % of
 one core, rate >= 99.5 %, latency p99 <= baseline p99 + 1 ms.  ``--mu-every S`` changes
 ``W.mu`` of all wheels every S seconds through the parameter service during the window
-(road transitions running all the time).  ``--profile`` runs the node with its callbacks
+(road transitions running all the time).  ``--together`` runs each pair at the same time
+instead (the baseline in the namespace ``/base``, both fed the same messages by one feeder):
+on a shared machine both then see the same load, and the paired differences scatter far
+less than alternating runs (+8.5..+10.2 % against -2..+11 % in this session's runs); the
+latencies include the feeder serving both.  ``--profile`` runs the node with its callbacks
 timed from outside (the TireNode methods wrapped at run time in the child; node.py is not
 modified) and prints where the node's CPU goes: model step, publish, timer glue (the timer
 callback minus those two), take/parse (subscription callbacks) and the rest (rclpy's C++
