@@ -464,6 +464,7 @@ class CompiledStep:
                                f'{mod.N_CONST}')
         self.S = np.zeros((n, mod.N_STATE))
         self.U = np.empty((6, n))
+        self._flat = self.U.reshape(-1)         # a view: U row by row
         self.out = np.empty((n, N_OUT))
         self._fn = mod.step
 
@@ -475,10 +476,17 @@ class CompiledStep:
         A non-finite input steps nothing and raises ModelInputError naming it.
         """
         U, n = self.U, self._n
-        if (isinstance(wheel, tuple) and len(wheel) == 6
-                and all(type(x) in _SEQ and len(x) == n for x in wheel)):
-            try:
-                U[:] = wheel
+        if isinstance(wheel, tuple) and len(wheel) == 6:
+            a, b, c, d, e, f = wheel
+            seq = _SEQ
+            ok = (type(a) in seq and type(b) in seq and type(c) in seq and type(d) in seq
+                  and type(e) in seq and type(f) in seq
+                  and len(a) == len(b) == len(c) == len(d) == len(e) == len(f) == n)
+        else:
+            ok = False
+        if ok:
+            try:   # one flat list: a third of the time of U[:] = wheel (the node's path)
+                self._flat[:] = [*a, *b, *c, *d, *e, *f]
             except (TypeError, ValueError):
                 U[:] = self._model._columns(wheel)
         else:
