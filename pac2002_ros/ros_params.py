@@ -272,18 +272,38 @@ def _wheel_params(tire: TireParams, scaling: Mapping[str, float], mu: Sequence[f
     ``tires[i]`` is wheel i's own tire (``W.tir_file``) or None for the node's `tire`; the
     ``scaling.*`` values apply to the node's tire only, a wheel's own file keeps its L*.
     """
-    base = dataclasses.replace(tire, **scaling)
+    base = _derived(tire, tuple(sorted(scaling.items())))
     own = list(tires) or [None] * len(mu)
-    out: dict[tuple[int, float], TireParams] = {}
     res = []
     for m, t in zip(mu, own, strict=True):
-        key = (id(t), m)
-        if key not in out:
-            b = base if t is None else t
-            out[key] = b if m == 1.0 else dataclasses.replace(b, LMUX=b.LMUX * m,
-                                                              LMUY=b.LMUY * m)
-        res.append(out[key])
+        b = base if t is None else t
+        res.append(b if m == 1.0 else _derived(b, (('LMUX', b.LMUX * m), ('LMUY', b.LMUY * m))))
     return tuple(res)
+
+
+_DERIVED: dict[tuple[int, tuple], tuple[TireParams, TireParams]] = {}
+_DERIVED_MAX = 256
+
+
+def _derived(tire: TireParams, changes: tuple[tuple[str, float], ...]) -> TireParams:
+    """``dataclasses.replace(tire, **dict(changes))``, the same object for the same request.
+
+    A live ``W.mu`` / ``scaling.*`` change (a μ-split toggling between two values, one
+    parameter at a time) would otherwise copy the ~300-field TireParams several times per
+    wheel on the executor (~0.1 ms each).  TireParams are frozen, so a result can be shared;
+    the cache holds ``tire`` itself, so its id is not reused while the entry lives.
+    """
+    if not changes:
+        return tire
+    key = (id(tire), changes)
+    hit = _DERIVED.get(key)
+    if hit is not None and hit[0] is tire:
+        return hit[1]
+    out = dataclasses.replace(tire, **dict(changes))
+    if len(_DERIVED) >= _DERIVED_MAX:
+        _DERIVED.clear()
+    _DERIVED[key] = (tire, out)
+    return out
 
 
 def _wheel_tires(values: Sequence[str], names: Sequence[str],

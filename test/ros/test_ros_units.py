@@ -176,6 +176,30 @@ def test_apply_builds_candidate_without_touching_current():
     assert ros_params.needs_new_model(cfg, swap)
 
 
+def test_mu_toggle_reuses_the_derived_tires():
+    """A μ-split toggling W.mu (one parameter at a time) shares the derived TireParams: the
+    same values as a fresh dataclasses.replace, the same object for the same request, and
+    never another tire's (a tire equal in value but another object gets its own)."""
+    import dataclasses
+
+    cfg = config(wheels=['fl', 'fr'])
+    P = cfg.tire
+    wet = ros_params.apply(cfg, [Parameter('fr.mu', value=0.6)])
+    dry = ros_params.apply(wet, [Parameter('fr.mu', value=1.0)])
+    again = ros_params.apply(dry, [Parameter('fr.mu', value=0.6)])
+    want = dataclasses.replace(P, LMUX=P.LMUX * 0.6, LMUY=P.LMUY * 0.6)
+    assert wet.wheel_params[1] == want
+    assert again.wheel_params[1] is wet.wheel_params[1]
+    assert dry.wheel_params[1] == P
+    twin = dataclasses.replace(P)                       # equal values, another object
+    mine = ros_params._wheel_params(twin, {}, (0.6,))[0]
+    assert mine == want
+    assert mine is not wet.wheel_params[1]
+    scaled = ros_params._wheel_params(P, {'LMUY': 0.5}, (1.0, 0.6))
+    assert scaled[0] == dataclasses.replace(P, LMUY=0.5)
+    assert scaled[1] == dataclasses.replace(P, LMUY=0.5 * 0.6, LMUX=P.LMUX * 0.6)
+
+
 @pytest.mark.parametrize('param', [
     Parameter('scaling.LMUY', value=-1.0), Parameter('scaling.LMUY', value='big'),
     Parameter('scaling.LMUY', value=math.nan), Parameter('scaling.LMUY'),
