@@ -397,7 +397,8 @@ class TireWheels:
             arrays = self._vertical_arrays = (VC, T, np.empty((6, self.n)), np.empty(self.n))
         VC, T, X, out = arrays
         inp = self.inputs
-        X[:] = (inp.rho, inp.rho_dot, inp.gamma, inp.omega, self._fx, self._fy)
+        X.reshape(-1)[:] = [*inp.rho, *inp.rho_dot, *inp.gamma, *inp.omega, *self._fx,
+                            *self._fy]          # one flat list: faster than six rows
         step.vertical_loads(X, VC, T, out)
         return out.tolist()
 
