@@ -485,8 +485,13 @@ class CompiledStep:
         else:
             ok = False
         if ok:
-            try:   # one flat list: a third of the time of U[:] = wheel (the node's path)
-                self._flat[:] = [*a, *b, *c, *d, *e, *f]
+            try:
+                if (type(a) is list and type(b) is list and type(c) is list
+                        and type(d) is list and type(e) is list and type(f) is list):
+                    # one flat list: a third of the time of U[:] = wheel (the node's path)
+                    self._flat[:] = [*a, *b, *c, *d, *e, *f]
+                else:   # arrays: unpacking them would make a numpy scalar of every value
+                    U[:] = wheel
             except (TypeError, ValueError):
                 U[:] = self._model._columns(wheel)
         else:
