@@ -32,8 +32,6 @@ from __future__ import annotations
 
 import ast
 from dataclasses import dataclass
-import functools
-import hashlib
 import inspect
 from pathlib import Path
 import textwrap
@@ -283,15 +281,8 @@ class FrontSpec:
 
     def digest(self) -> str:
         """Hash of the template sources (part of the disk-cache key)."""
-        return _sources_digest()
-
-
-@functools.lru_cache(maxsize=1)
-def _sources_digest() -> str:
-    h = hashlib.sha256()
-    for name in ('front.py', 'steady_state.py'):
-        h.update((Path(__file__).parent / name).read_bytes())
-    return h.hexdigest()
+        here = Path(__file__).parent
+        return kernels.files_digest((here / 'front.py', here / 'steady_state.py'))
 
 
 def load(P, M, omega_given: bool) -> ModuleType:

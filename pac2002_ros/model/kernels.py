@@ -485,6 +485,15 @@ def _write(spec: KernelSpec) -> Path:
     return path
 
 
+@functools.cache
+def files_digest(paths: tuple[Path, ...]) -> str:
+    """SHA-256 of the files ``paths``: what a generated module's ``digest()`` adds to its key."""
+    h = hashlib.sha256()
+    for path in paths:
+        h.update(Path(path).read_bytes())
+    return h.hexdigest()
+
+
 @functools.lru_cache(maxsize=1)
 def _inputs_digest() -> str:
     """Hash of every source a kernel is generated from (formula modules, generator, numba)."""

@@ -35,7 +35,6 @@ import ast
 import builtins
 from dataclasses import dataclass
 import functools
-import hashlib
 import inspect
 from pathlib import Path
 import textwrap
@@ -74,15 +73,8 @@ class StepSpec:
 
     def digest(self) -> str:
         """Hash of the step sources (part of the disk-cache key)."""
-        return _sources_digest()
-
-
-@functools.lru_cache(maxsize=1)
-def _sources_digest() -> str:
-    h = hashlib.sha256()
-    for path in [*sorted(Path(__file__).parent.glob('*.py')), Path(vertical.__file__)]:
-        h.update(path.read_bytes())
-    return h.hexdigest()
+        return kernels.files_digest((*sorted(Path(__file__).parent.glob('*.py')),
+                                     Path(vertical.__file__)))
 
 
 def _model_class(name: str):
