@@ -367,7 +367,7 @@ class TireWheels:
         """
         inp, fz, by_load, vertical = self.inputs, self.fz, self._by_load, self._vertical
         fx, fy = self._fx, self._fy
-        loads = self._compiled_loads() if not all(by_load) else None
+        loads = self._compiled_loads() if self.loads_follow_forces else None
         for i in range(self.n):
             if not stepping[i]:
                 fz[i] = 0.0
@@ -460,13 +460,10 @@ class TireWheels:
         list
             Per wheel (Fx, Fy, Fz, Mx, My, Mz), or None.
         """
-        self.last_rows = rows
-        fx, fy, hub, rl = self._fx, self._fy, self._hub, self._rl
-        center = self._center
+        self.record(rows)   # the next loads' E116 terms
+        hub, rl, center = self._hub, self._rl, self._center
         out: list[Sequence[float] | None] = []
         for i, r in enumerate(rows):
-            fx[i] = r[0]   # as record(): the next loads' E116 terms
-            fy[i] = r[1]
             if not stepping[i]:
                 out.append(_ZERO_WRENCH)
                 continue
