@@ -360,7 +360,7 @@ def _module(spec, cls, roots, imports, used, fns, lfn, law_src, steps) -> str:
     const_cls = cls.Const
     state_expr, ns = _row_expr(state_cls, 'S[i, {}]')
     const_expr, nc = _row_expr(const_cls, 'C[i, {}]')
-    vconst_expr, nv = _row_expr(vertical.VerticalConst, 'VC[i, {}]')
+    vconst_expr, _ = _row_expr(vertical.VerticalConst, 'VC[i, {}]')
     init = _literal(cls.initial)
     jit = f'@{kernels._JIT})'
     out_stores = [f'        out[i, {j}] = o[{j}]' for j in range(N_OUT)]
@@ -426,8 +426,7 @@ def _module(spec, cls, roots, imports, used, fns, lfn, law_src, steps) -> str:
         '',
         f'N_STATE = {ns}',
         f'N_CONST = {nc}',
-        f'N_VERTICAL = {nv}',
-        "EAGER = ('step', 'loads')",
+        f'EAGER = {spec.eager!r}',
         f"SIGNATURES = {{'step': {sig}, 'loads': {load_sig}}}",
         '',
     ]
