@@ -6,6 +6,7 @@ import pytest
 pytest.importorskip('mujoco')
 pytest.importorskip('yaml')
 
+from pac2002_ros.rebuild import freeze_heap
 from pac2002_ros.vehicle import loop
 from pac2002_ros.vehicle.config import load_vehicle
 from pac2002_ros.vehicle.maneuvers import make_maneuver
@@ -54,6 +55,10 @@ def test_realtime_mode_runs_and_stays_finite(ros_context):
     car = load_vehicle('sedan')
     tires = DdsTires(car, DT, realtime=True, timeout_s=20.0,
                      domain_id=ros_context.get_domain_id())
+    # as vehicle_sim's main: no full GC pass over the start-up heap while free running (late
+    # in the suite that heap is the whole test session's: one pass stalled the node 0.23 s,
+    # the car ran on a stale wrench and was thrown off the road)
+    freeze_heap()
     try:
         r = loop.run(make_maneuver('coast', duration=1.3), car, tires, DT)
     finally:
